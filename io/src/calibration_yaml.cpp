@@ -1,0 +1,98 @@
+#include "vgrasp/io/calibration_yaml.hpp"
+
+#include <filesystem>
+#include <stdexcept>
+
+#include <opencv2/core/persistence.hpp>
+
+namespace vgrasp::io {
+
+namespace {
+
+[[noreturn]] void fail(const std::string& path, const std::string& what) {
+  throw std::runtime_error(path + ": " + what);
+}
+
+int read_int(const cv::FileStorage& fs, const std::string& path, const char* key) {
+  const cv::FileNode n = fs[key];
+  if (n.empty()) fail(path, std::string(key) + ": missing (expected an integer)");
+  if (!n.isInt()) fail(path, std::string(key) + ": expected an integer");
+  return static_cast<int>(n);
+}
+
+cv::Mat read_mat(const cv::FileStorage& fs, const std::string& path, const char* key) {
+  const cv::FileNode n = fs[key];
+  if (n.empty()) fail(path, std::string(key) + ": missing (expected an opencv-matrix)");
+  cv::Mat m;
+  try {
+    n >> m;
+  } catch (const cv::Exception& e) {
+    fail(path, std::string(key) + ": malformed opencv-matrix (" + e.msg + ")");
+  }
+  if (m.empty()) fail(path, std::string(key) + ": expected an opencv-matrix with rows, cols, dt and data");
+  m.convertTo(m, CV_64F);
+  return m;
+}
+
+}  // namespace
+
+CameraCalibrationFile load_camera_calibration(const std::string& path) {
+  if (!std::filesystem::exists(path)) fail(path, "file not found");
+  cv::FileStorage fs;
+  try {
+    if (!fs.open(path, cv::FileStorage::READ)) fail(path, "cannot be opened as OpenCV FileStorage YAML");
+  } catch (const cv::Exception& e) {
+    fail(path, "not valid OpenCV FileStorage YAML (" + e.msg + ")");
+  }
+  CameraCalibrationFile out;
+  auto& c = out.intrinsics;
+  c.width = read_int(fs, path, "image_width");
+  c.height = read_int(fs, path, "image_height");
+  const cv::Mat K = read_mat(fs, path, "camera_matrix");
+  if (K.rows != 3 || K.cols != 3)
+    fail(path, "camera_matrix: expected 3x3, got " + std::to_string(K.rows) + "x" + std::to_string(K.cols));
+  if (K.at<double>(1, 0) != 0 || K.at<double>(2, 0) != 0 || K.at<double>(2, 1) != 0 || K.at<double>(2, 2) != 1)
+    fail(path, "camera_matrix: expected the form [fx s cx; 0 fy cy; 0 0 1]");
+  c.fx = K.at<double>(0, 0);
+  c.skew = K.at<double>(0, 1);
+  c.cx = K.at<double>(0, 2);
+  c.fy = K.at<double>(1, 1);
+  c.cy = K.at<double>(1, 2);
+  const cv::Mat D = read_mat(fs, path, "distortion_coefficients");
+  if (D.rows != 1 && D.cols != 1)
+    fail(path, "distortion_coefficients: expected a 1xN or Nx1 matrix, got " + std::to_string(D.rows) + "x" +
+                   std::to_string(D.cols));
+  c.distortion.assign(D.begin<double>(), D.end<double>());
+  const cv::FileNode rms = fs["rms"].empty() ? fs["avg_reprojection_error"] : fs["rms"];
+  if (!rms.empty()) {
+    if (!rms.isReal() && !rms.isInt()) fail(path, "rms: expected a number");
+    out.rms_px = static_cast<double>(rms);
+  }
+  const cv::FileNode frame = fs["frame_id"];
+  if (!frame.empty() && frame.isString()) c.frame_id = static_cast<std::string>(frame);
+  const std::string problem = c.validate();
+  if (!problem.empty()) fail(path, problem);
+  return out;
+}
+
+void save_camera_calibration(const std::string& path, const vision::CameraIntrinsics& intrinsics,
+                             std::optional<double> rms_px) {
+  const std::string problem = intrinsics.validate();
+  if (!problem.empty()) throw std::runtime_error(path + ": refusing to write an invalid calibration: " + problem);
+  cv::FileStorage fs;
+  try {
+    fs.open(path, cv::FileStorage::WRITE);
+  } catch (const cv::Exception& e) {
+    fail(path, "cannot be written (" + e.msg + ")");
+  }
+  if (!fs.isOpened()) fail(path, "cannot be opened for writing");
+  fs << "image_width" << intrinsics.width;
+  fs << "image_height" << intrinsics.height;
+  fs << "camera_matrix" << cv::Mat(intrinsics.K_cv());
+  fs << "distortion_coefficients" << intrinsics.distortion_cv();
+  if (rms_px) fs << "rms" << *rms_px;
+  fs << "frame_id" << intrinsics.frame_id;
+  fs.release();
+}
+
+}  // namespace vgrasp::io
