@@ -90,7 +90,7 @@ TEST_F(CalibrationYaml, MalformedFieldsAreNamed) {
     return s;
   };
   std::string text = replace(kOpenCvSample, "rows: 3\n   cols: 3", "rows: 2\n   cols: 3");
-  text = replace(text, "0., 0., 1. ]", "]");
+  text = replace(text, ", 0., 0., 1. ]", " ]");
   EXPECT_THAT([&] { load_camera_calibration(write("k23.yaml", text)); },
               ::testing::ThrowsMessage<std::runtime_error>(HasSubstr("camera_matrix: expected 3x3, got 2x3")));
 
