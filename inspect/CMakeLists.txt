@@ -1,1 +1,5 @@
-
+# The inspection CLI: echo, hz, record, play, send-target.
+vgrasp_add_library(NAME inspect_lib
+  SOURCES src/recording.cpp src/player.cpp
+  PUBLIC_DEPS vgrasp::net vgrasp::proto)
+vgrasp_add_executable(NAME inspect SOURCES src/main.cpp DEPS vgrasp::inspect_lib CLI11::CLI11)

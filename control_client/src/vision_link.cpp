@@ -1,0 +1,126 @@
+#include "vgrasp/control_client/vision_link.hpp"
+
+#include "vgrasp/proto/convert.hpp"
+
+namespace vgrasp::control_client {
+
+const char* to_string(TargetState s) {
+  switch (s) {
+    case TargetState::kWaiting: return "WAITING";
+    case TargetState::kFound: return "FOUND";
+    case TargetState::kLost: return "LOST";
+  }
+  return "?";
+}
+
+VisionLink::VisionLink(asio::io_context& io, VisionLinkOptions options, Handlers handlers)
+    : io_(io),
+      options_(std::move(options)),
+      handlers_(std::move(handlers)),
+      client_(io, options_.client, net::make_hello(v1::ROLE_CONTROL_CLIENT, options_.name),
+              net::ReconnectingClient::Handlers{
+                  [this](const net::Session::Ptr&) {
+                    ++stats_.connections;
+                    last_sequence_ = 0;  // a restarted server counts from 1 again
+                    arm_watchdog();
+                  },
+                  [this](const net::Session::Ptr&, const v1::Envelope& e, const std::string&) { handle(e); },
+                  [this](const std::string& why) {
+                    if (state_ == TargetState::kFound) set_state(TargetState::kLost, "vision server disconnected: " + why);
+                  },
+                  {}}),
+      watchdog_(io) {}
+
+void VisionLink::start() {
+  client_.start();
+  arm_watchdog();
+}
+
+void VisionLink::stop() {
+  watchdog_.cancel();
+  client_.stop();
+}
+
+bool VisionLink::connected() const { return client_.session() && client_.session()->ready(); }
+
+bool VisionLink::send(const v1::Envelope& e) {
+  auto s = client_.session();
+  return s && s->ready() && s->send(e);
+}
+
+void VisionLink::arm_watchdog() {
+  watchdog_.expires_after(options_.watchdog);
+  watchdog_.async_wait([this](const boost::system::error_code& ec) {
+    if (ec) return;
+    if (state_ == TargetState::kFound) {
+      ++stats_.watchdog_trips;
+      set_state(TargetState::kLost,
+                "watchdog: no observation for " + std::to_string(options_.watchdog.count()) + " ms");
+    }
+    arm_watchdog();
+  });
+}
+
+void VisionLink::set_state(TargetState s, const std::string& why) {
+  if (s == state_) return;
+  const TargetState from = state_;
+  state_ = s;
+  if (s == TargetState::kLost)
+    log::warn("target {} -> {}: {}", to_string(from), to_string(s), why);
+  else
+    log::info("target {} -> {}: {}", to_string(from), to_string(s), why);
+  if (handlers_.on_target_state) handlers_.on_target_state(from, s, why);
+}
+
+void VisionLink::handle(const v1::Envelope& e) {
+  switch (e.payload_case()) {
+    case v1::Envelope::kMarkerObservation: {
+      const auto& obs = e.marker_observation();
+      const std::string problem = proto::validate(obs);
+      if (!problem.empty()) {
+        ++stats_.invalid;
+        warnings_.warn("invalid MarkerObservation dropped", problem);
+        return;
+      }
+      if (obs.frame_sequence() <= last_sequence_) {
+        ++stats_.out_of_order;
+        warnings_.warn("out-of-order MarkerObservation dropped",
+                       fmt::format("sequence {} after {}", obs.frame_sequence(), last_sequence_));
+        return;
+      }
+      last_sequence_ = obs.frame_sequence();
+      ++stats_.observations;
+      arm_watchdog();
+      if (obs.status() == v1::FOUND) {
+        ++stats_.found;
+        set_state(TargetState::kFound, "marker found in frame " + std::to_string(obs.frame_sequence()));
+      } else {
+        set_state(state_ == TargetState::kWaiting ? TargetState::kWaiting : TargetState::kLost,
+                  "vision server: " + obs.lost_reason());
+      }
+      if (handlers_.on_observation) handlers_.on_observation(obs);
+      return;
+    }
+    case v1::Envelope::kCameraInfo: {
+      const std::string problem = proto::validate(e.camera_info());
+      if (!problem.empty()) {
+        ++stats_.invalid;
+        warnings_.warn("invalid CameraInfo dropped", problem);
+        return;
+      }
+      camera_info_ = e.camera_info();
+      log::info("camera info: {}x{} fx {:.1f} fy {:.1f} c ({:.1f}, {:.1f}), {} distortion terms, frame '{}'",
+                camera_info_->width_px(), camera_info_->height_px(), camera_info_->fx_px(), camera_info_->fy_px(),
+                camera_info_->cx_px(), camera_info_->cy_px(), camera_info_->distortion_size(),
+                camera_info_->frame_id());
+      if (handlers_.on_camera_info) handlers_.on_camera_info(*camera_info_);
+      return;
+    }
+    case v1::Envelope::kHeartbeat:
+      return;
+    default:
+      if (handlers_.on_other) handlers_.on_other(e);
+  }
+}
+
+}  // namespace vgrasp::control_client

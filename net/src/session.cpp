@@ -1,0 +1,261 @@
+#include "vgrasp/net/session.hpp"
+
+
+#include "vgrasp/io/log.hpp"
+#include "vgrasp/proto/convert.hpp"
+
+namespace vgrasp::net {
+
+using asio::awaitable;
+using asio::redirect_error;
+using asio::use_awaitable;
+
+std::int64_t wall_time_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+v1::Hello make_hello(v1::Role role, std::string name) {
+  v1::Hello h;
+  h.set_protocol_major(proto::kProtocolMajor);
+  h.set_protocol_minor(proto::kProtocolMinor);
+  h.set_role(role);
+  h.set_name(std::move(name));
+  h.set_software_version("vgrasp 0.1.0");
+  return h;
+}
+
+Session::Ptr Session::create(tcp::socket socket, v1::Hello local_hello, SessionOptions options, Handlers handlers) {
+  return Ptr(new Session(std::move(socket), std::move(local_hello), options, std::move(handlers)));
+}
+
+Session::Session(tcp::socket socket, v1::Hello local_hello, SessionOptions options, Handlers handlers)
+    : socket_(std::move(socket)),
+      local_hello_(std::move(local_hello)),
+      options_(options),
+      handlers_(std::move(handlers)),
+      decoder_(options.max_message_bytes),
+      queue_(options.max_queued_frames),
+      wake_writer_(socket_.get_executor()),
+      tick_(socket_.get_executor()),
+      read_buffer_(64 * 1024) {
+  boost::system::error_code ec;
+  const auto ep = socket_.remote_endpoint(ec);
+  peer_ = ec ? std::string("(unknown peer)") : ep.address().to_string() + ":" + std::to_string(ep.port());
+  socket_.set_option(tcp::no_delay(true), ec);
+}
+
+Session::~Session() = default;
+
+void Session::start() {
+  started_ = last_received_ = std::chrono::steady_clock::now();
+  v1::Envelope hello;
+  *hello.mutable_hello() = local_hello_;
+  send(hello);
+  auto self = shared_from_this();
+  asio::co_spawn(socket_.get_executor(), [self] { return self->read_loop(); }, asio::detached);
+  asio::co_spawn(socket_.get_executor(), [self] { return self->write_loop(); }, asio::detached);
+  asio::co_spawn(socket_.get_executor(), [self] { return self->timer_loop(); }, asio::detached);
+}
+
+bool Session::send(const v1::Envelope& envelope, Conflation key) {
+  return send_frame(std::make_shared<const std::string>(proto::encode_delimited(envelope)), key);
+}
+
+bool Session::send_frame(Frame frame, Conflation key) {
+  if (closed_ || closing_) return false;
+  const auto r = queue_.push(std::move(frame), key);
+  if (r == SendQueue::PushResult::kOverflow) {
+    close("send queue overflow (" + std::to_string(queue_.size()) + " frames): peer not reading");
+    return false;
+  }
+  if (r == SendQueue::PushResult::kReplaced) ++stats_.frames_replaced;
+  wake_writer_.cancel();
+  return true;
+}
+
+void Session::fail(v1::ErrorCode code, const std::string& message) {
+  if (closed_ || closing_) return;
+  log::warn("peer {}: protocol error, closing: {}", peer_, message);
+  v1::Envelope e;
+  auto* err = e.mutable_error();
+  err->set_code(code);
+  err->set_message(message);
+  err->set_fatal(true);
+  send(e);
+  close_after_flush();
+}
+
+void Session::close_after_flush() {
+  closing_ = true;
+  flush_deadline_ = std::chrono::steady_clock::now() + options_.flush_timeout;
+  wake_writer_.cancel();
+  tick_.cancel();
+}
+
+void Session::close(const std::string& reason) {
+  if (closed_) return;
+  closed_ = true;
+  boost::system::error_code ec;
+  socket_.shutdown(tcp::socket::shutdown_both, ec);
+  socket_.close(ec);
+  wake_writer_.cancel();
+  tick_.cancel();
+  if (handlers_.on_closed) {
+    auto h = std::move(handlers_.on_closed);
+    h(shared_from_this(), reason);
+  }
+  handlers_ = {};
+}
+
+awaitable<void> Session::read_loop() {
+  auto self = shared_from_this();
+  std::string body;
+  while (!closed_) {
+    boost::system::error_code ec;
+    const std::size_t n =
+        co_await socket_.async_read_some(asio::buffer(read_buffer_), redirect_error(use_awaitable, ec));
+    if (closed_) break;
+    if (ec) {
+      if (ec == asio::error::eof || ec == asio::error::connection_reset) {
+        if (decoder_.finish() == proto::FrameDecoder::Status::kError)
+          close("disconnected mid-message: " + decoder_.failure().message);
+        else
+          close(ec == asio::error::eof ? "peer closed the connection" : "connection reset by peer");
+      } else {
+        close("read failed: " + ec.message());
+      }
+      break;
+    }
+    if (closing_) continue;  // draining: ignore anything further from a peer we are dropping
+    stats_.bytes_received += n;
+    last_received_ = std::chrono::steady_clock::now();
+    decoder_.feed(read_buffer_.data(), n);
+    while (!closed_ && !closing_) {
+      const auto st = decoder_.next_raw(body);
+      if (st == proto::FrameDecoder::Status::kNeedMore) break;
+      if (st == proto::FrameDecoder::Status::kError) {
+        const auto& f = decoder_.failure();
+        fail(f.code == proto::DecodeError::kMessageTooLarge ? v1::MESSAGE_TOO_LARGE : v1::MALFORMED_MESSAGE,
+             f.message);
+        break;
+      }
+      ++stats_.frames_received;
+      handle_frame(body);
+    }
+  }
+}
+
+void Session::handle_frame(const std::string& body) {
+  v1::Envelope e;
+  if (!e.ParseFromString(body)) {
+    fail(v1::MALFORMED_MESSAGE, "frame of " + std::to_string(body.size()) +
+                                    " bytes does not parse as vgrasp.v1.Envelope");
+    return;
+  }
+  if (!ready_) {
+    if (e.payload_case() != v1::Envelope::kHello) {
+      fail(v1::UNEXPECTED_MESSAGE, "expected Hello as the first message, got " + proto::payload_name(e));
+      return;
+    }
+    peer_hello_ = e.hello();
+    if (peer_hello_.protocol_major() != proto::kProtocolMajor) {
+      fail(v1::PROTOCOL_VERSION_MISMATCH,
+           "protocol version mismatch: peer speaks " + std::to_string(peer_hello_.protocol_major()) + "." +
+               std::to_string(peer_hello_.protocol_minor()) + ", this side speaks " +
+               std::to_string(proto::kProtocolMajor) + "." + std::to_string(proto::kProtocolMinor));
+      return;
+    }
+    ready_ = true;
+    if (handlers_.on_ready) handlers_.on_ready(shared_from_this());
+    return;
+  }
+  if (e.payload_case() == v1::Envelope::kHello) {
+    fail(v1::UNEXPECTED_MESSAGE, "second Hello on an established session");
+    return;
+  }
+  if (e.payload_case() == v1::Envelope::PAYLOAD_NOT_SET) {
+    ++stats_.unknown_payloads;  // a newer minor version's message: ignore it
+    return;
+  }
+  if (handlers_.on_message) handlers_.on_message(shared_from_this(), e, body);
+}
+
+awaitable<void> Session::write_loop() {
+  auto self = shared_from_this();
+  std::vector<Frame> batch;
+  std::vector<asio::const_buffer> buffers;
+  while (!closed_) {
+    if (queue_.empty()) {
+      if (closing_) {
+        close("closed after protocol error");
+        break;
+      }
+      boost::system::error_code ec;
+      wake_writer_.expires_at(asio::steady_timer::time_point::max());
+      co_await wake_writer_.async_wait(redirect_error(use_awaitable, ec));
+      continue;
+    }
+    batch.clear();
+    buffers.clear();
+    queue_.pop_batch(batch, 64, 1 << 20);
+    std::size_t bytes = 0;
+    for (const auto& f : batch) {
+      buffers.emplace_back(asio::buffer(*f));
+      bytes += f->size();
+    }
+    boost::system::error_code ec;
+    in_flight_ = batch.size();
+    co_await asio::async_write(socket_, buffers, redirect_error(use_awaitable, ec));
+    in_flight_ = 0;
+    if (closed_) break;
+    if (ec) {
+      close("write failed: " + ec.message());
+      break;
+    }
+    stats_.frames_sent += batch.size();
+    stats_.bytes_sent += bytes;
+  }
+}
+
+awaitable<void> Session::timer_loop() {
+  auto self = shared_from_this();
+  auto next_heartbeat = std::chrono::steady_clock::now() + options_.heartbeat_period;
+  while (!closed_) {
+    const auto now = std::chrono::steady_clock::now();
+    if (closing_) {
+      if (now >= flush_deadline_) {
+        close("closed after protocol error (peer did not take the error message in time)");
+        break;
+      }
+      tick_.expires_at(flush_deadline_);
+    } else {
+      if (!ready_ && now - started_ > options_.hello_timeout) {
+        fail(v1::UNEXPECTED_MESSAGE, "no Hello received within " +
+                                         std::to_string(options_.hello_timeout.count()) + " ms");
+        continue;
+      }
+      if (options_.silence_timeout.count() > 0 && now - last_received_ > options_.silence_timeout) {
+        close("peer silent for more than " + std::to_string(options_.silence_timeout.count()) + " ms");
+        break;
+      }
+      if (ready_ && options_.heartbeat_period.count() > 0 && now >= next_heartbeat) {
+        v1::Envelope hb;
+        hb.mutable_heartbeat()->set_sender_time_ns(wall_time_ns());
+        hb.mutable_heartbeat()->set_sequence(++heartbeat_sequence_);
+        send(hb, Conflation::kHeartbeat);
+        next_heartbeat = now + options_.heartbeat_period;
+      }
+      if (options_.heartbeat_period.count() <= 0) next_heartbeat = now + std::chrono::hours(1);
+      auto wake = next_heartbeat;
+      if (!ready_) wake = std::min(wake, started_ + options_.hello_timeout + std::chrono::milliseconds(1));
+      if (options_.silence_timeout.count() > 0)
+        wake = std::min(wake, last_received_ + options_.silence_timeout + std::chrono::milliseconds(1));
+      tick_.expires_at(wake);
+    }
+    boost::system::error_code ec;
+    co_await tick_.async_wait(redirect_error(use_awaitable, ec));
+  }
+}
+
+}  // namespace vgrasp::net

@@ -1,0 +1,42 @@
+#pragma once
+// Frame sources behind one interface: synthetic, video file, image sequence and
+// live camera (cv::VideoCapture). A source yields BGR frames with a capture
+// time; it knows its calibration when it brings its own (synthetic, simulator).
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include <opencv2/core.hpp>
+
+#include "vgrasp/vision/camera_model.hpp"
+
+namespace vgrasp::vision_server {
+
+struct Frame {
+  cv::Mat bgr;                     ///< CV_8UC3
+  std::int64_t capture_time_ns = 0;  ///< wall clock, Unix epoch
+};
+
+class FrameSource {
+ public:
+  virtual ~FrameSource() = default;
+  /// Blocks until the next frame (paced by the source); nullopt at end of stream.
+  virtual std::optional<Frame> next() = 0;
+  /// The calibration this source brings with it, if any.
+  virtual std::optional<vision::CameraIntrinsics> own_calibration() const { return std::nullopt; }
+  virtual std::string name() const = 0;
+};
+
+struct SourceOptions {
+  double fps = 30.0;       ///< pacing for synthetic / files; 0 = as fast as possible
+  bool loop = false;       ///< restart video / image sequence at the end
+  std::uint64_t seed = 1;  ///< synthetic noise
+};
+
+/// Opens "synthetic", "video:PATH", "images:GLOB" or "camera:INDEX".
+/// Throws std::runtime_error naming the source when it cannot be opened.
+std::unique_ptr<FrameSource> open_source(const std::string& spec, const SourceOptions& options);
+
+}  // namespace vgrasp::vision_server

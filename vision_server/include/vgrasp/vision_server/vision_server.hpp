@@ -1,0 +1,84 @@
+#pragma once
+// The vision server: a frame source, the marker pipeline on its own thread, and
+// a protocol server fanning CameraInfo and MarkerObservation out to every
+// client. Clients can send SetTarget (pick a pixel or give HSV ranges). Runs on
+// the caller's io_context; the pipeline thread only posts into it.
+
+#include <atomic>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include "vgrasp/net/server.hpp"
+#include "vgrasp/vision/naive_pipeline.hpp"
+#include "vgrasp/vision_server/frame_source.hpp"
+#include "vgrasp/vision_server/target_pick.hpp"
+
+namespace vgrasp::vision_server {
+
+namespace asio = net::asio;
+
+struct VisionServerOptions {
+  std::string source = "synthetic";
+  SourceOptions source_options;
+  std::string calibration_path;          ///< OpenCV YAML; required unless the source brings its own
+  bool scale_calibration = false;        ///< frames of another size with the same aspect: scale K
+  net::ServerOptions server;
+  std::string name = "vision_server";
+  vision::HsvRange initial_range = vision::default_red_range();
+  double marker_side_m = 0.10;
+  std::optional<std::pair<double, double>> pick_first_frame;  ///< --pick U,V
+  PickOffsets pick_offsets;
+  std::uint64_t max_frames = 0;          ///< 0 = until the source ends or stop()
+};
+
+struct VisionServerStats {
+  std::atomic<std::uint64_t> frames{0};
+  std::atomic<std::uint64_t> found{0};
+  std::atomic<std::uint64_t> rejected_frames{0};
+};
+
+class VisionServer {
+ public:
+  /// Opens the source and calibration and binds the port; throws std::runtime_error
+  /// naming the source, file or address at fault.
+  VisionServer(asio::io_context& io, VisionServerOptions options);
+  ~VisionServer();
+
+  void start();
+  /// Stops the pipeline and closes every client. Call on the io thread.
+  void stop();
+
+  std::uint16_t port() const { return server_.port(); }
+  const VisionServerStats& stats() const { return stats_; }
+  net::Server& server() { return server_; }
+  vision::HsvRange current_range() const;
+  /// Called on the io thread when the source has no more frames (or max_frames reached).
+  std::function<void()> on_source_end;
+
+ private:
+  void pipeline_loop();
+  void on_client_ready(const net::Session::Ptr& s);
+  void on_client_message(const net::Session::Ptr& s, const v1::Envelope& e);
+  void handle_set_target(const net::Session::Ptr& s, const v1::SetTarget& t);
+  v1::Envelope camera_info_envelope() const;
+
+  asio::io_context& io_;
+  VisionServerOptions options_;
+  std::unique_ptr<FrameSource> source_;
+  vision::CameraIntrinsics camera_;
+  std::uint64_t camera_revision_ = 1;
+  net::Server server_;
+  std::thread pipeline_;
+  std::atomic<bool> stopping_{false};
+  mutable std::mutex mutex_;  // guards range_, latest_frame_, camera_ (pipeline ↔ io thread)
+  vision::HsvRange range_;
+  cv::Mat latest_frame_;
+  VisionServerStats stats_;
+  std::shared_ptr<bool> alive_ = std::make_shared<bool>(true);
+};
+
+}  // namespace vgrasp::vision_server

@@ -1,0 +1,89 @@
+// vision_server: grabs frames, finds the marker, streams observations over TCP.
+#include <csignal>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "vgrasp/io/log.hpp"
+#include "vgrasp/vision_server/vision_server.hpp"
+
+using namespace vgrasp;
+
+namespace {
+
+vision::HsvRange parse_hsv(const std::string& text) {
+  vision::HsvRange r;
+  char extra;
+  if (std::sscanf(text.c_str(), "%d,%d,%d,%d,%d,%d%c", &r.hue_min, &r.hue_max, &r.sat_min, &r.sat_max, &r.val_min,
+                  &r.val_max, &extra) != 6)
+    throw std::runtime_error("--hsv: expected HMIN,HMAX,SMIN,SMAX,VMIN,VMAX, got '" + text + "'");
+  return r;
+}
+
+std::pair<double, double> parse_uv(const std::string& text) {
+  double u, v;
+  char extra;
+  if (std::sscanf(text.c_str(), "%lf,%lf%c", &u, &v, &extra) != 2)
+    throw std::runtime_error("--pick: expected U,V in pixels, got '" + text + "'");
+  return {u, v};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"vgrasp vision server: marker detection and pose, streamed over TCP (protocol vgrasp.v1)"};
+  vision_server::VisionServerOptions o;
+  std::string hsv, pick, log_level = "info", log_file;
+  int heartbeat_ms = 1000;
+  std::size_t max_message_bytes = o.server.session.max_message_bytes;
+  o.server.port = 7450;
+  app.add_option("--source", o.source, "synthetic | video:PATH | images:GLOB | camera:INDEX")->capture_default_str();
+  app.add_option("--calib", o.calibration_path, "camera calibration, OpenCV FileStorage YAML");
+  app.add_flag("--scale-calibration", o.scale_calibration,
+               "accept frames of another resolution with the same aspect ratio by scaling the intrinsics");
+  app.add_option("--bind", o.server.bind_address, "address to listen on (0.0.0.0 exposes the server)")
+      ->capture_default_str();
+  app.add_option("--port", o.server.port, "TCP port (0 = ephemeral)")->capture_default_str();
+  app.add_option("--fps", o.source_options.fps, "frame pacing for synthetic and file sources (0 = flat out)")
+      ->capture_default_str();
+  app.add_flag("--loop", o.source_options.loop, "restart video / image sources at their end");
+  app.add_option("--seed", o.source_options.seed, "synthetic source noise seed")->capture_default_str();
+  app.add_option("--hsv", hsv, "initial target range HMIN,HMAX,SMIN,SMAX,VMIN,VMAX (OpenCV scale; HMIN>HMAX wraps)");
+  app.add_option("--pick", pick, "pick the target colour at pixel U,V of the first frame");
+  app.add_option("--marker-side", o.marker_side_m, "marker side length, metres")->capture_default_str();
+  app.add_option("--max-frames", o.max_frames, "stop after N frames (0 = never)");
+  app.add_option("--name", o.name, "name sent in Hello")->capture_default_str();
+  app.add_option("--heartbeat-ms", heartbeat_ms, "heartbeat period, ms")->capture_default_str();
+  app.add_option("--max-message-bytes", max_message_bytes, "largest accepted message")->capture_default_str();
+  app.add_option("--log-level", log_level, "trace|debug|info|warn|error|off")->capture_default_str();
+  app.add_option("--log-file", log_file, "also log to this file");
+  CLI11_PARSE(app, argc, argv);
+
+  try {
+    log::setup_logging("vision_server", log_level, log_file);
+    if (!hsv.empty()) o.initial_range = parse_hsv(hsv);
+    if (!pick.empty()) o.pick_first_frame = parse_uv(pick);
+    o.server.session.heartbeat_period = std::chrono::milliseconds(heartbeat_ms);
+    o.server.session.max_message_bytes = max_message_bytes;
+    net::asio::io_context io;
+    vision_server::VisionServer server(io, o);
+    net::asio::signal_set signals(io, SIGINT, SIGTERM);
+    auto shutdown = [&](const std::string& why) {
+      log::info("shutting down: {} ({} frames, {} with the marker found)", why, server.stats().frames.load(),
+                server.stats().found.load());
+      signals.cancel();
+      server.stop();
+      io.stop();
+    };
+    signals.async_wait([&](const boost::system::error_code& ec, int sig) {
+      if (!ec) shutdown(sig == SIGINT ? "SIGINT" : "SIGTERM");
+    });
+    server.on_source_end = [&] { shutdown("source ended"); };
+    server.start();
+    io.run();
+    return 0;
+  } catch (const std::exception& e) {
+    std::cerr << "vision_server: error: " << e.what() << "\n";
+    return 2;
+  }
+}

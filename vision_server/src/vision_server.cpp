@@ -1,0 +1,204 @@
+#include "vgrasp/vision_server/vision_server.hpp"
+
+#include "vgrasp/io/calibration_yaml.hpp"
+#include "vgrasp/io/log.hpp"
+#include "vgrasp/proto/convert.hpp"
+
+namespace vgrasp::vision_server {
+
+namespace {
+
+vision::CameraIntrinsics resolve_camera(const VisionServerOptions& o, const FrameSource& src) {
+  if (!o.calibration_path.empty()) return io::load_camera_calibration(o.calibration_path).intrinsics;
+  if (auto own = src.own_calibration()) return *own;
+  throw std::runtime_error("--source " + src.name() + " brings no calibration: give --calib FILE (OpenCV YAML)");
+}
+
+}  // namespace
+
+VisionServer::VisionServer(asio::io_context& io, VisionServerOptions options)
+    : io_(io),
+      options_(std::move(options)),
+      source_(open_source(options_.source, options_.source_options)),
+      camera_(resolve_camera(options_, *source_)),
+      server_(io, options_.server, net::make_hello(v1::ROLE_VISION_SERVER, options_.name),
+              net::Server::Handlers{[this](const net::Session::Ptr& s) { on_client_ready(s); },
+                                    [this](const net::Session::Ptr& s, const v1::Envelope& e) {
+                                      on_client_message(s, e);
+                                    }}),
+      range_(options_.initial_range) {
+  const std::string problem = range_.validate();
+  if (!problem.empty()) throw std::runtime_error("--hsv: " + problem);
+  if (!(options_.marker_side_m > 0.005 && options_.marker_side_m < 5.0))
+    throw std::runtime_error("--marker-side: expected 0.005..5 m, got " + std::to_string(options_.marker_side_m));
+}
+
+VisionServer::~VisionServer() {
+  *alive_ = false;
+  stopping_ = true;
+  if (pipeline_.joinable()) pipeline_.join();
+}
+
+void VisionServer::start() {
+  server_.start();
+  log::info("vision server listening on {}:{}, source {}, camera {}x{} fx {:.1f}", options_.server.bind_address,
+            server_.port(), source_->name(), camera_.width, camera_.height, camera_.fx);
+  pipeline_ = std::thread([this] { pipeline_loop(); });
+}
+
+void VisionServer::stop() {
+  stopping_ = true;
+  if (pipeline_.joinable()) pipeline_.join();
+  server_.stop();
+}
+
+vision::HsvRange VisionServer::current_range() const {
+  std::lock_guard lock(mutex_);
+  return range_;
+}
+
+v1::Envelope VisionServer::camera_info_envelope() const {
+  v1::Envelope e;
+  std::lock_guard lock(mutex_);
+  proto::to_proto(camera_, camera_revision_, *e.mutable_camera_info());
+  return e;
+}
+
+void VisionServer::on_client_ready(const net::Session::Ptr& s) { s->send(camera_info_envelope()); }
+
+void VisionServer::on_client_message(const net::Session::Ptr& s, const v1::Envelope& e) {
+  switch (e.payload_case()) {
+    case v1::Envelope::kHeartbeat:
+    case v1::Envelope::kAck:
+      return;
+    case v1::Envelope::kError:
+      log::warn("client {} reports an error: {}", s->peer(), e.error().message());
+      return;
+    case v1::Envelope::kSetTarget:
+      handle_set_target(s, e.set_target());
+      return;
+    default: {
+      v1::Envelope err;
+      err.mutable_error()->set_code(v1::UNEXPECTED_MESSAGE);
+      err.mutable_error()->set_message("the vision server does not accept " + proto::payload_name(e));
+      s->send(err);
+    }
+  }
+}
+
+void VisionServer::handle_set_target(const net::Session::Ptr& s, const v1::SetTarget& t) {
+  v1::Envelope reply;
+  auto error = [&](v1::ErrorCode code, const std::string& msg) {
+    auto* err = reply.mutable_error();
+    err->set_code(code);
+    err->set_message("SetTarget: " + msg);
+    err->set_request_id(t.request_id());
+    log::warn("client {}: SetTarget rejected: {}", s->peer(), msg);
+    s->send(reply);
+  };
+  const std::string problem = proto::validate(t);
+  if (!problem.empty()) return error(v1::INVALID_ARGUMENT, problem);
+  vision::HsvRange range;
+  if (t.has_hsv()) {
+    range = proto::from_proto(t.hsv());
+  } else {
+    cv::Mat frame;
+    {
+      std::lock_guard lock(mutex_);
+      frame = latest_frame_;
+    }
+    if (frame.empty()) return error(v1::NOT_AVAILABLE, "no frame captured yet to pick from");
+    PickOffsets off = options_.pick_offsets;
+    if (t.pick().patch_radius_px()) off.patch_radius_px = static_cast<int>(t.pick().patch_radius_px());
+    if (t.pick().hue_offset()) off.hue = static_cast<int>(t.pick().hue_offset());
+    if (t.pick().sat_offset()) off.sat = static_cast<int>(t.pick().sat_offset());
+    if (t.pick().val_offset()) off.val = static_cast<int>(t.pick().val_offset());
+    std::string why;
+    auto picked = pick_hsv_range(frame, t.pick().pixel().u_px(), t.pick().pixel().v_px(), off, why);
+    if (!picked) return error(v1::INVALID_ARGUMENT, why);
+    range = *picked;
+  }
+  {
+    std::lock_guard lock(mutex_);
+    range_ = range;
+  }
+  const std::string detail = fmt::format("target range hue {}..{} sat {}..{} val {}..{}", range.hue_min, range.hue_max,
+                                         range.sat_min, range.sat_max, range.val_min, range.val_max);
+  log::info("client {}: SetTarget {}: {}", s->peer(), t.has_hsv() ? "hsv" : "pick", detail);
+  reply.mutable_ack()->set_request_id(t.request_id());
+  reply.mutable_ack()->set_detail(detail);
+  s->send(reply);
+}
+
+void VisionServer::pipeline_loop() {
+  std::uint64_t seq = 0;
+  vision::NaivePipelineParams params;
+  params.marker_side_m = options_.marker_side_m;
+  log::CountedWarnings warnings;
+  auto alive = alive_;
+  while (!stopping_) {
+    auto frame = source_->next();
+    if (!frame || (options_.max_frames > 0 && seq >= options_.max_frames)) {
+      log::info("source {} ended after {} frames", source_->name(), seq);
+      asio::post(io_, [this, alive] {
+        if (*alive && on_source_end) on_source_end();
+      });
+      break;
+    }
+    vision::CameraIntrinsics camera;
+    {
+      std::lock_guard lock(mutex_);
+      latest_frame_ = frame->bgr;
+      params.range = range_;
+      if (frame->bgr.cols != camera_.width || frame->bgr.rows != camera_.height) {
+        const bool same_aspect = static_cast<long>(frame->bgr.cols) * camera_.height ==
+                                 static_cast<long>(frame->bgr.rows) * camera_.width;
+        if (options_.scale_calibration && same_aspect) {
+          log::warn("frame size {}x{} differs from calibration {}x{}: scaling the intrinsics (--scale-calibration)",
+                    frame->bgr.cols, frame->bgr.rows, camera_.width, camera_.height);
+          camera_ = camera_.scaled_to(frame->bgr.cols, frame->bgr.rows);
+          ++camera_revision_;
+          v1::Envelope info;
+          proto::to_proto(camera_, camera_revision_, *info.mutable_camera_info());
+          server_.post_broadcast(info);
+        } else {
+          ++stats_.rejected_frames;
+          warnings.warn("frame rejected",
+                        fmt::format("frame is {}x{} but the calibration is {}x{}{}", frame->bgr.cols, frame->bgr.rows,
+                                    camera_.width, camera_.height,
+                                    same_aspect ? " (use --scale-calibration to scale the intrinsics)" : ""));
+          continue;
+        }
+      }
+      camera = camera_;
+    }
+    ++seq;
+    if (seq == 1 && options_.pick_first_frame) {
+      std::string why;
+      auto picked = pick_hsv_range(frame->bgr, options_.pick_first_frame->first, options_.pick_first_frame->second,
+                                   options_.pick_offsets, why);
+      if (picked) {
+        params.range = *picked;
+        std::lock_guard lock(mutex_);
+        range_ = *picked;
+        log::info("--pick: target range hue {}..{} sat {}..{} val {}..{}", picked->hue_min, picked->hue_max,
+                  picked->sat_min, picked->sat_max, picked->val_min, picked->val_max);
+      } else {
+        log::warn("--pick: {}; keeping the initial range", why);
+      }
+    }
+    const vision::MarkerDetection d = vision::detect_marker_naive(frame->bgr, camera, params);
+    v1::Envelope e;
+    auto* obs = e.mutable_marker_observation();
+    proto::to_proto(d, options_.marker_side_m, *obs);
+    obs->set_frame_sequence(seq);
+    obs->set_capture_time_ns(frame->capture_time_ns);
+    obs->set_camera_frame_id(camera.frame_id);
+    obs->set_publish_time_ns(net::wall_time_ns());
+    ++stats_.frames;
+    if (d.found) ++stats_.found;
+    server_.post_broadcast(std::move(e), net::Conflation::kObservation);
+  }
+}
+
+}  // namespace vgrasp::vision_server
