@@ -51,6 +51,12 @@ std::size_t Server::queued_frames() const {
   return n;
 }
 
+std::uint64_t Server::frames_replaced() const {
+  std::uint64_t n = 0;
+  for (const auto& s : sessions_) n += s->stats().frames_replaced;
+  return n;
+}
+
 asio::awaitable<void> Server::accept_loop() {
   auto alive = alive_;
   while (*alive && acceptor_.is_open()) {

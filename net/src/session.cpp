@@ -43,6 +43,8 @@ Session::Session(tcp::socket socket, v1::Hello local_hello, SessionOptions optio
   const auto ep = socket_.remote_endpoint(ec);
   peer_ = ec ? std::string("(unknown peer)") : ep.address().to_string() + ":" + std::to_string(ep.port());
   socket_.set_option(tcp::no_delay(true), ec);
+  if (options_.socket_send_buffer_bytes > 0)
+    socket_.set_option(asio::socket_base::send_buffer_size(options_.socket_send_buffer_bytes), ec);
 }
 
 Session::~Session() = default;

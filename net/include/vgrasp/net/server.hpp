@@ -40,6 +40,8 @@ class Server {
   std::size_t ready_client_count() const;
   /// Frames queued but not yet written, over all sessions.
   std::size_t queued_frames() const;
+  /// Frames conflated away (replaced before being sent), over the live sessions.
+  std::uint64_t frames_replaced() const;
 
   /// Encodes once and queues on every ready session. Call on the io thread.
   void broadcast(const v1::Envelope& envelope, Conflation key = Conflation::kNone);

@@ -28,6 +28,7 @@ struct SessionOptions {
   std::chrono::milliseconds hello_timeout{5000};          ///< peer must send Hello within this
   std::chrono::milliseconds silence_timeout{0};           ///< 0 = off; else close when nothing arrives this long
   std::chrono::milliseconds flush_timeout{1000};          ///< after a fatal Error, close within this
+  int socket_send_buffer_bytes = 0;                       ///< SO_SNDBUF; 0 = the OS default
 };
 
 struct SessionStats {

@@ -1,0 +1,100 @@
+#pragma once
+// A deliberately simple blocking client for the integration tests: it can speak
+// the protocol correctly, or misbehave on purpose (garbage, partial frames,
+// wrong versions, never reading).
+
+#include <poll.h>
+
+#include <chrono>
+#include <optional>
+#include <string>
+
+#include "vgrasp/net/asio.hpp"
+#include "vgrasp/net/session.hpp"
+#include "vgrasp/proto/codec.hpp"
+
+namespace vgrasp::testing {
+
+class RawClient {
+ public:
+  /// `receive_buffer_bytes` > 0 shrinks SO_RCVBUF (set before connecting) so a
+  /// client that never reads stalls the server's writes quickly.
+  explicit RawClient(std::uint16_t port, int receive_buffer_bytes = 0) : socket_(io_) {
+    socket_.open(net::tcp::v4());
+    if (receive_buffer_bytes > 0)
+      socket_.set_option(net::asio::socket_base::receive_buffer_size(receive_buffer_bytes));
+    socket_.connect({net::asio::ip::make_address("127.0.0.1"), port});
+    socket_.set_option(net::tcp::no_delay(true));
+  }
+
+  void send_bytes(const std::string& bytes) { net::asio::write(socket_, net::asio::buffer(bytes)); }
+  void send(const v1::Envelope& e) { send_bytes(proto::encode_delimited(e)); }
+  void send_hello(std::uint32_t major = proto::kProtocolMajor) {
+    v1::Envelope e;
+    *e.mutable_hello() = net::make_hello(v1::ROLE_INSPECTOR, "raw test client");
+    e.mutable_hello()->set_protocol_major(major);
+    send(e);
+  }
+
+  /// Next envelope, or nullopt at end of stream / timeout / decode error.
+  std::optional<v1::Envelope> next(std::chrono::milliseconds timeout = std::chrono::milliseconds(3000)) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    v1::Envelope e;
+    while (true) {
+      const auto st = decoder_.next(e);
+      if (st == proto::FrameDecoder::Status::kFrame) return e;
+      if (st == proto::FrameDecoder::Status::kError) return std::nullopt;
+      if (eof_ || std::chrono::steady_clock::now() > deadline) return std::nullopt;
+      // Poll with a short receive timeout so a silent server cannot hang the test.
+      net::asio::socket_base::bytes_readable readable(true);
+      socket_.io_control(readable);
+      if (readable.get() == 0) {
+        ::pollfd p{socket_.native_handle(), POLLIN, 0};
+        ::poll(&p, 1, 20);
+        if (!(p.revents & (POLLIN | POLLHUP | POLLERR))) continue;
+      }
+      char buf[65536];
+      boost::system::error_code ec;
+      const std::size_t n = socket_.read_some(net::asio::buffer(buf), ec);
+      if (ec) {
+        eof_ = true;
+        continue;
+      }
+      decoder_.feed(buf, n);
+    }
+  }
+
+  /// Next envelope of the given payload case, skipping others.
+  std::optional<v1::Envelope> next_of(v1::Envelope::PayloadCase kind,
+                                      std::chrono::milliseconds timeout = std::chrono::milliseconds(3000)) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < deadline) {
+      auto e = next(std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now()));
+      if (!e) return std::nullopt;
+      if (e->payload_case() == kind) return e;
+    }
+    return std::nullopt;
+  }
+
+  /// True when the server closed the connection within the timeout (after any pending frames).
+  bool closed_by_peer(std::chrono::milliseconds timeout = std::chrono::milliseconds(3000)) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < deadline) {
+      if (!next(std::chrono::milliseconds(50)) && eof_) return true;
+    }
+    return false;
+  }
+
+  void close() {
+    boost::system::error_code ec;
+    socket_.close(ec);
+  }
+
+ private:
+  net::asio::io_context io_;
+  net::tcp::socket socket_;
+  proto::FrameDecoder decoder_;
+  bool eof_ = false;
+};
+
+}  // namespace vgrasp::testing
