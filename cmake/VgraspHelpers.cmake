@@ -32,10 +32,11 @@ function(vgrasp_add_executable)
   vgrasp_warnings(${ARG_NAME})
 endfunction()
 
-# vgrasp_add_test(SOURCE file.cpp DEPS ... [LABELS ...] [TIMEOUT s])
+# vgrasp_add_test(SOURCE file.cpp DEPS ... [LABELS ...] [TIMEOUT s] [SERIAL])
 # One executable per test file, named after it; every TEST in it becomes a CTest test.
+# SERIAL: never run beside other tests (timing-sensitive loopback tests).
 function(vgrasp_add_test)
-  cmake_parse_arguments(ARG "" "SOURCE;TIMEOUT" "DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "SERIAL" "SOURCE;TIMEOUT" "DEPS;LABELS" ${ARGN})
   get_filename_component(name ${ARG_SOURCE} NAME_WE)
   add_executable(${name} ${ARG_SOURCE})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gmock GTest::gtest_main)
@@ -43,18 +44,26 @@ function(vgrasp_add_test)
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 300)
   endif()
+  set(serial FALSE)
+  if(ARG_SERIAL)
+    set(serial TRUE)
+  endif()
   gtest_discover_tests(${name}
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
-    PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS "${ARG_LABELS}"
+    PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS "${ARG_LABELS}" RUN_SERIAL ${serial}
     DISCOVERY_TIMEOUT 60)
 endfunction()
 
-# vgrasp_add_tests(GLOB pattern DEPS ... [LABELS ...]): every *_test.cpp matching the pattern.
+# vgrasp_add_tests(GLOB pattern DEPS ... [LABELS ...] [SERIAL]): every *_test.cpp matching the pattern.
 function(vgrasp_add_tests)
-  cmake_parse_arguments(ARG "" "GLOB;TIMEOUT" "DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "SERIAL" "GLOB;TIMEOUT" "DEPS;LABELS" ${ARGN})
   file(GLOB files CONFIGURE_DEPENDS ${ARG_GLOB})
+  set(serial)
+  if(ARG_SERIAL)
+    set(serial SERIAL)
+  endif()
   foreach(f ${files})
-    vgrasp_add_test(SOURCE ${f} DEPS ${ARG_DEPS} LABELS ${ARG_LABELS} TIMEOUT ${ARG_TIMEOUT})
+    vgrasp_add_test(SOURCE ${f} DEPS ${ARG_DEPS} LABELS ${ARG_LABELS} TIMEOUT ${ARG_TIMEOUT} ${serial})
   endforeach()
 endfunction()
 

@@ -10,5 +10,16 @@ endif()
 if(NOT VGRASP_COMMON_ONLY)
   # Loopback integration tests: real servers on ephemeral ports, real clients.
   vgrasp_add_tests(GLOB ${CMAKE_CURRENT_SOURCE_DIR}/net/*_test.cpp
-    DEPS vgrasp::vision_server_lib vgrasp::control_client_lib vgrasp::inspect_lib LABELS integration TIMEOUT 120)
+    DEPS vgrasp::vision_server_lib vgrasp::control_client_lib vgrasp::inspect_lib LABELS integration TIMEOUT 120 SERIAL)
+endif()
+
+if(NOT VGRASP_COMMON_ONLY AND EXISTS /usr/bin/python3)
+  # The protocol from another language: Debian's python3-protobuf against a live server.
+  add_test(NAME python_example_client
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/python_client_test.sh $<TARGET_FILE:vision_server> ${PROJECT_BINARY_DIR}/proto/python)
+  set_tests_properties(python_example_client PROPERTIES LABELS integration TIMEOUT 60)
+  # The README's first command in its issue-2 form: two processes on loopback.
+  add_test(NAME demo_two_processes COMMAND ${PROJECT_SOURCE_DIR}/scripts/demo 2)
+  set_tests_properties(demo_two_processes PROPERTIES LABELS integration TIMEOUT 120
+    ENVIRONMENT "BUILD_DIR=${PROJECT_BINARY_DIR}" RUN_SERIAL TRUE)
 endif()

@@ -20,7 +20,7 @@ void setup_logging(std::string_view process_name, std::string_view level, const 
   auto logger = std::make_shared<spdlog::logger>(std::string(process_name), sinks.begin(), sinks.end());
   logger->set_level(lvl);
   logger->set_pattern("[%H:%M:%S.%e] [%n] [%^%l%$] %v");
-  logger->flush_on(spdlog::level::warn);
+  logger->flush_on(spdlog::level::info);  // info lines are rare (connects, state changes)
   spdlog::set_default_logger(logger);
 }
 

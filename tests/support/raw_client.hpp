@@ -45,22 +45,34 @@ class RawClient {
       if (st == proto::FrameDecoder::Status::kFrame) return e;
       if (st == proto::FrameDecoder::Status::kError) return std::nullopt;
       if (eof_ || std::chrono::steady_clock::now() > deadline) return std::nullopt;
-      // Poll with a short receive timeout so a silent server cannot hang the test.
-      net::asio::socket_base::bytes_readable readable(true);
-      socket_.io_control(readable);
-      if (readable.get() == 0) {
-        ::pollfd p{socket_.native_handle(), POLLIN, 0};
-        ::poll(&p, 1, 20);
-        if (!(p.revents & (POLLIN | POLLHUP | POLLERR))) continue;
-      }
-      char buf[65536];
-      boost::system::error_code ec;
-      const std::size_t n = socket_.read_some(net::asio::buffer(buf), ec);
-      if (ec) {
-        eof_ = true;
-        continue;
-      }
-      decoder_.feed(buf, n);
+      fill(20);
+    }
+  }
+
+  /// Reads what is available, waiting at most `wait_ms` (so a silent server cannot hang a test).
+  void fill(int wait_ms) {
+    ::pollfd p{socket_.native_handle(), POLLIN, 0};
+    if (::poll(&p, 1, wait_ms) <= 0) return;
+    char buf[65536];
+    boost::system::error_code ec;
+    const std::size_t n = socket_.read_some(net::asio::buffer(buf), ec);
+    if (ec) {
+      eof_ = true;
+      return;
+    }
+    decoder_.feed(buf, n);
+  }
+
+  /// Next frame's raw body bytes (no parsing), or nullopt at end / timeout.
+  std::optional<std::string> next_raw(std::chrono::milliseconds timeout = std::chrono::milliseconds(3000)) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    std::string body;
+    while (true) {
+      const auto st = decoder_.next_raw(body);
+      if (st == proto::FrameDecoder::Status::kFrame) return body;
+      if (st == proto::FrameDecoder::Status::kError) return std::nullopt;
+      if (eof_ || std::chrono::steady_clock::now() > deadline) return std::nullopt;
+      fill(20);
     }
   }
 

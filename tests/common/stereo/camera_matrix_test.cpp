@@ -92,8 +92,10 @@ TEST(CameraMatrix, NoisyCalibrationReprojectsAtNoiseLevel) {
   const double r1 = reprojection_error(P1, pts, uv).rms_px;
   const double r2 = reprojection_error(P2, pts, uv).rms_px;
   std::printf("sigma 0.3 px: rms h34 %.4f px, DLT %.4f px\n", r1, r2);
-  EXPECT_LT(r1, 0.35);
-  EXPECT_LT(r2, 0.35);
+  // Per-point error norm of 2-D Gaussian noise: rms = sqrt(2)·sigma·sqrt(1 − 11/198).
+  EXPECT_NEAR(r1, std::sqrt(2.0) * 0.3, 0.05);
+  EXPECT_NEAR(r2, std::sqrt(2.0) * 0.3, 0.05);
+  EXPECT_LE(r2, r1 + 1e-3);
   const CameraDecomposition d = decompose(P2), t = decompose(paper::H_R_m());
   EXPECT_LT((d.p_WC - t.p_WC).norm(), 0.01);  // within 1 cm from 99 points at 0.3 px
 }

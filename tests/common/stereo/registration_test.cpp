@@ -1,0 +1,133 @@
+#include "vgrasp/stereo/registration.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "vgrasp/stereo/paper_constants.hpp"
+
+namespace vgrasp::stereo {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+// An irregular cube-like object (§4.2.2): 8 vertices, a few cm, metres.
+std::vector<Vec3> object_points() {
+  return {{0, 0, 0},          {0.061, 0, 0},     {0.058, 0.042, 0.003}, {0.002, 0.040, -0.002},
+          {0.001, 0.002, 0.05}, {0.06, -0.001, 0.047}, {0.057, 0.043, 0.052}, {0.0, 0.041, 0.049}};
+}
+
+Pose motion(double angle_rad, const Vec3& axis) {
+  Pose X = Pose::Identity();
+  X.linear() = Eigen::AngleAxisd(angle_rad, axis.normalized()).toRotationMatrix();
+  X.translation() = Vec3(-0.055, 0.0046, 0.219);
+  return X;
+}
+
+TEST(Registration, CayleyAndSvdAreExactWithoutNoiseFrom10To178Degrees) {
+  const auto pB = object_points();
+  for (double deg = 10; deg <= 178.0 + 1e-9; deg += 8) {
+    for (const Vec3& axis : {Vec3(0, 1, 0), Vec3(0.3, 0.9, -0.2), Vec3(1, 0, 0)}) {
+      const Pose X = motion(deg * kDeg, axis);
+      const auto pA = transform_points(X, pB);
+      const RegistrationResult c = register_cayley(pA, pB), s = register_svd(pA, pB);
+      ASSERT_TRUE(c.ok) << deg << " " << c.reason;
+      EXPECT_FALSE(c.fell_back) << deg << " deg: " << c.reason;
+      EXPECT_EQ(c.method, RegistrationMethod::kCayley);
+      EXPECT_LT((c.X_AB.matrix() - X.matrix()).norm(), 1e-9) << deg;
+      EXPECT_LT((s.X_AB.matrix() - X.matrix()).norm(), 1e-9) << deg;
+      EXPECT_LT(c.max_m, 1e-10);
+    }
+  }
+}
+
+TEST(Registration, CayleyDetectsSingular180DegreesAndFallsBackToSvd) {
+  const auto pB = object_points();
+  for (double deg : {180.0, 179.9, 179.5}) {
+    const Pose X = motion(deg * kDeg, Vec3(0.2, 1, 0.1));
+    const auto pA = transform_points(X, pB);
+    const RegistrationResult c = register_cayley(pA, pB);
+    EXPECT_TRUE(c.ok);
+    EXPECT_TRUE(c.fell_back) << deg;
+    EXPECT_EQ(c.method, RegistrationMethod::kSvd);
+    EXPECT_NE(c.reason.find("singular"), std::string::npos) << c.reason;
+    EXPECT_LT((c.X_AB.matrix() - X.matrix()).norm(), 1e-9);
+    CayleyOptions strict;
+    strict.fall_back_to_svd = false;
+    EXPECT_FALSE(register_cayley(pA, pB, strict).ok);
+  }
+}
+
+TEST(Registration, CayleyAndSvdAgreeUnderPointTwoMillimetreNoiseUpTo90Degrees) {
+  const auto pB0 = object_points();
+  std::mt19937 rng(4);
+  std::normal_distribution<double> g(0.0, 0.2e-3);
+  std::printf("angle  rms Cayley [mm]  rms SVD [mm]  rot. diff [deg]\n");
+  for (double deg : {10.0, 30.0, 50.0, 76.4, 90.0}) {
+    double rc = 0, rs = 0, dmax = 0;
+    for (int t = 0; t < 50; ++t) {
+      const Pose X = motion(deg * kDeg, Vec3(0.1, 1, 0.05));
+      auto pA = transform_points(X, pB0);
+      auto pB = pB0;
+      for (auto& p : pA) p += Vec3(g(rng), g(rng), g(rng));
+      for (auto& p : pB) p += Vec3(g(rng), g(rng), g(rng));
+      const RegistrationResult c = register_cayley(pA, pB), s = register_svd(pA, pB);
+      ASSERT_TRUE(c.ok && s.ok && !c.fell_back);
+      rc += c.rms_m / 50;
+      rs += s.rms_m / 50;
+      dmax = std::max(dmax, rotation_angle_between(c.X_AB, s.X_AB));
+    }
+    std::printf("%5.1f  %8.4f         %8.4f      %.4f\n", deg, rc * 1e3, rs * 1e3, dmax / kDeg);
+    EXPECT_LE(rs, rc * 1.0 + 1e-12);          // SVD is the least-squares optimum
+    EXPECT_LT((rc - rs) / rs, 0.05) << deg;   // agree within a few percent
+    EXPECT_LT(dmax, 0.5 * kDeg);
+  }
+}
+
+TEST(Registration, PapersPrintedRotationIsOrthonormal76DegreesAboutY) {
+  const Mat3 R = paper::R_multiview();
+  EXPECT_LT((R * R.transpose() - Mat3::Identity()).norm(), 2e-5);
+  EXPECT_NEAR(R.determinant(), 1.0, 2e-5);
+  const Eigen::AngleAxisd aa(R);
+  std::printf("paper R: %.2f deg about [%.3f %.3f %.3f], |T| = %.2f cm\n", aa.angle() / kDeg,
+              aa.axis().x(), aa.axis().y(), aa.axis().z(), paper::T_multiview_cm().norm());
+  EXPECT_NEAR(aa.angle() / kDeg, 76.4, 0.1);
+  EXPECT_GT(std::abs(aa.axis().y()), 0.99);
+  EXPECT_NEAR(paper::T_multiview_cm().norm(), 22.6, 0.1);
+}
+
+TEST(Registration, ThreeViewpointsChainIntoTheFirstFrame) {
+  const auto p0 = object_points();
+  const Pose X01 = motion(40 * kDeg, Vec3(0, 1, 0)), X12 = motion(70 * kDeg, Vec3(0.2, 1, 0));
+  const auto p1 = transform_points(X01.inverse(), p0);
+  const auto p2 = transform_points(X12.inverse(), p1);
+  const RegistrationResult r01 = register_cayley(p0, p1), r12 = register_cayley(p1, p2);
+  const auto chain = chain_viewpoints({r01.X_AB, r12.X_AB});
+  ASSERT_EQ(chain.size(), 3u);
+  EXPECT_TRUE(chain[0].isApprox(Pose::Identity()));
+  const auto back = transform_points(chain[2], p2);
+  for (size_t i = 0; i < p0.size(); ++i) EXPECT_LT((back[i] - p0[i]).norm(), 1e-9);
+}
+
+TEST(Registration, SizeErrorsCompareMeasuredAndKnownLengths) {
+  const auto p = object_points();
+  const auto s = size_errors(p, {{0, 1}, {0, 3}}, {0.060, 0.040});
+  ASSERT_EQ(s.size(), 2u);
+  EXPECT_NEAR(s[0].error_m, 0.001, 1e-12);
+  EXPECT_NEAR(s[1].relative_error, (std::sqrt(0.002 * 0.002 + 0.04 * 0.04 + 0.002 * 0.002) - 0.04) / 0.04, 1e-12);
+  EXPECT_THROW(size_errors(p, {{0, 9}}, {0.1}), std::invalid_argument);
+  EXPECT_THROW(size_errors(p, {{0, 1}}, {}), std::invalid_argument);
+}
+
+TEST(Registration, CollinearPointsAreReportedAndBadInputThrows) {
+  const std::vector<Vec3> line{{0, 0, 0}, {0.01, 0, 0}, {0.02, 0, 0}};
+  const RegistrationResult r = register_svd(line, line);
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.reason.find("collinear"), std::string::npos);
+  EXPECT_THROW(register_cayley(line, {{0, 0, 0}}), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace vgrasp::stereo

@@ -1,0 +1,126 @@
+#include "vgrasp/vision/target_selection.hpp"
+
+#include <gtest/gtest.h>
+
+#include "vgrasp/vision/marker_detector.hpp"
+#include "vgrasp/vision/renderer.hpp"
+
+using namespace vgrasp;
+using namespace vgrasp::vision;
+
+namespace {
+Pose facing(double x, double y, double z, double roll_deg = 0) {
+  Pose X = Pose::Identity();
+  X.linear() = Eigen::AngleAxisd(roll_deg * M_PI / 180, Vec3::UnitZ()).toRotationMatrix() *
+               Eigen::Vector3d(1, -1, -1).asDiagonal();
+  X.translation() = Vec3(x, y, z);
+  return X;
+}
+}  // namespace
+
+TEST(TargetSelection, CircularMedianHandlesTheRedWrapAround) {
+  EXPECT_EQ(circular_median_hue({178, 179, 0, 1, 2}), 0);
+  const int m = circular_median_hue({175, 176, 177, 178, 1});
+  EXPECT_EQ(m, 177);
+  double spread = 0;
+  EXPECT_EQ(circular_median_hue({90, 90, 91}, &spread), 90);
+  EXPECT_NEAR(spread, 1.0 / 3, 1e-9);
+}
+
+TEST(TargetSelection, PickOnTheRedSquareGivesAWrappingRangeThatSelectsItAndNotTheBackground) {
+  const CameraIntrinsics cam = default_synthetic_camera();
+  RenderWorkspace ws;
+  RenderOptions ro;
+  ro.noise_sigma = 4;
+  MarkerScene sc;
+  sc.X_CO = facing(0, 0, 0.8, 10);
+  const RenderResult r = render_marker_scene(cam, sc, ro, ws);
+  const PickResult p = hsv_range_from_pick(r.image, static_cast<int>(r.centre_px.x()), static_cast<int>(r.centre_px.y()));
+  EXPECT_TRUE(p.hue_used);
+  EXPECT_TRUE(p.range.wraps()) << p.range.hue_min << ".." << p.range.hue_max;
+  EXPECT_TRUE(p.range.validate().empty()) << p.range.validate();
+  // The picked range segments the marker: the detector finds it with this range.
+  MarkerDetectorConfig cfg;
+  cfg.hsv = p.range;
+  MarkerWorkspace mws;
+  const MarkerDetection d = detect_marker(r.image, cam, cfg, mws);
+  ASSERT_TRUE(d.found) << d.lost_reason;
+  // White box and wood table are outside the range.
+  EXPECT_FALSE(hsv_in_range(225, 225, 222, p.range));
+  EXPECT_FALSE(hsv_in_range(70, 110, 150, p.range));
+}
+
+TEST(TargetSelection, WeaklySaturatedPickSelectsByValue) {
+  cv::Mat img(100, 100, CV_8UC3, cv::Scalar(30, 30, 30));  // black marker on grey
+  img(cv::Rect(0, 50, 100, 50)).setTo(cv::Scalar(160, 160, 160));
+  const PickResult p = hsv_range_from_pick(img, 50, 20);
+  EXPECT_FALSE(p.hue_used);
+  EXPECT_EQ(p.range.hue_min, 0);
+  EXPECT_EQ(p.range.hue_max, 179);
+  EXPECT_TRUE(hsv_in_range(30, 30, 30, p.range));
+  EXPECT_FALSE(hsv_in_range(160, 160, 160, p.range));
+}
+
+TEST(TargetSelection, PickOutsideTheImageThrowsWithTheValues) {
+  cv::Mat img(100, 120, CV_8UC3, cv::Scalar(0, 0, 255));
+  try {
+    hsv_range_from_pick(img, 130, 5);
+    FAIL() << "expected a throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("130"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(hsv_range_from_pick(cv::Mat(), 0, 0), std::invalid_argument);
+}
+
+TEST(TargetSelection, AdaptationFollowsSlowDimmingAndGivesUpWhenTooDark) {
+  const CameraIntrinsics cam = default_synthetic_camera();
+  RenderWorkspace ws;
+  RenderOptions ro;
+  ro.noise_sigma = 3;
+  MarkerScene sc;
+  sc.X_CO = facing(0.02, 0.01, 0.9, 5);
+  RenderResult r = render_marker_scene(cam, sc, ro, ws);
+  const PickResult pick = hsv_range_from_pick(r.image, static_cast<int>(r.centre_px.x()), static_cast<int>(r.centre_px.y()));
+  AdaptState st = make_adapt_state(pick);
+  MarkerDetectorConfig fixed_cfg, adapt_cfg;
+  fixed_cfg.hsv = adapt_cfg.hsv = pick.range;
+  MarkerWorkspace w_fixed, w_adapt;
+  int lost_fixed = 0, lost_adapt = 0;
+  // Exposure falls from 1.0 to 0.32 over 60 frames.
+  for (int f = 0; f < 60; ++f) {
+    ro.exposure_gain = 1.0 - 0.68 * f / 59.0;
+    ro.seed = static_cast<std::uint64_t>(f + 1);
+    r = render_marker_scene(cam, sc, ro, ws);
+    const MarkerDetection a = detect_marker(r.image, cam, fixed_cfg, w_fixed);
+    lost_fixed += !a.found;
+    adapt_cfg.hsv = st.range;
+    const MarkerDetection b = detect_marker(r.image, cam, adapt_cfg, w_adapt);
+    lost_adapt += !b.found;
+    if (b.found) adapt_hsv_range(r.image, b.corners_px, AdaptOptions{}, st);
+  }
+  std::printf("slow dimming to 32 %%: lost frames fixed range %d, adapted %d; val_min now %d\n", lost_fixed, lost_adapt,
+              st.range.val_min);
+  EXPECT_GT(lost_fixed, 5);
+  EXPECT_EQ(lost_adapt, 0);
+  EXPECT_FALSE(st.gave_up) << st.reason;
+  EXPECT_EQ(st.range.hue_min, pick.range.hue_min);  // hue anchored
+  // Much darker: adaptation reports that it gives up.
+  ro.exposure_gain = 0.12;
+  r = render_marker_scene(cam, sc, ro, ws);
+  EXPECT_FALSE(adapt_hsv_range(r.image, r.corners_px, AdaptOptions{}, st));
+  EXPECT_TRUE(st.gave_up);
+  EXPECT_NE(st.reason.find("dark"), std::string::npos) << st.reason;
+}
+
+TEST(TargetSelection, AdaptationGivesUpWhenTheHueDrifts) {
+  const CameraIntrinsics cam = default_synthetic_camera();
+  RenderWorkspace ws;
+  MarkerScene sc;
+  sc.X_CO = facing(0, 0, 0.9);
+  RenderResult r = render_marker_scene(cam, sc, RenderOptions{}, ws);
+  AdaptState st = make_adapt_state(hsv_range_from_pick(r.image, static_cast<int>(r.centre_px.x()), static_cast<int>(r.centre_px.y())));
+  sc.marker_bgr = Vec3(40, 150, 190);  // orange now
+  r = render_marker_scene(cam, sc, RenderOptions{}, ws);
+  EXPECT_FALSE(adapt_hsv_range(r.image, r.corners_px, AdaptOptions{}, st));
+  EXPECT_NE(st.reason.find("hue drifted"), std::string::npos) << st.reason;
+}
