@@ -23,3 +23,9 @@ if(NOT VGRASP_COMMON_ONLY AND EXISTS /usr/bin/python3)
   set_tests_properties(demo_two_processes PROPERTIES LABELS integration TIMEOUT 120
     ENVIRONMENT "BUILD_DIR=${PROJECT_BINARY_DIR}" RUN_SERIAL TRUE)
 endif()
+
+if(NOT VGRASP_COMMON_ONLY)
+  # The control client's behaviour against fake robots (no sockets).
+  vgrasp_add_tests(GLOB ${CMAKE_CURRENT_SOURCE_DIR}/control_client/*_test.cpp
+    DEPS vgrasp::control_client_lib LABELS unit TIMEOUT 120)
+endif()
