@@ -49,6 +49,26 @@ Vec2 undistort_pixel(const CameraIntrinsics& cam, const Vec2& uv) {
   const Vec2 target(xd, yd);
   if (cam.distortion.empty()) return target;
   const Coeffs c = coeffs(cam);
+  if (c.k4 == 0 && c.k5 == 0 && c.k6 == 0) {
+    // Newton with the analytic Jacobian of the polynomial Brown model (2–3 iterations).
+    Vec2 p = target;
+    for (int it = 0; it < 12; ++it) {
+      const double x = p.x(), y = p.y(), r2 = x * x + y * y;
+      const double rad = 1 + r2 * (c.k1 + r2 * (c.k2 + r2 * c.k3));
+      const double drad = c.k1 + r2 * (2 * c.k2 + 3 * c.k3 * r2);  // d rad / d r2
+      const Vec2 f(x * rad + 2 * c.p1 * x * y + c.p2 * (r2 + 2 * x * x) - target.x(),
+                   y * rad + c.p1 * (r2 + 2 * y * y) + 2 * c.p2 * x * y - target.y());
+      if (f.squaredNorm() < 1e-28) break;
+      const double j00 = rad + 2 * x * x * drad + 2 * c.p1 * y + 6 * c.p2 * x;
+      const double j01 = 2 * x * y * drad + 2 * c.p1 * x + 2 * c.p2 * y;
+      const double j10 = 2 * x * y * drad + 2 * c.p1 * x + 2 * c.p2 * y;
+      const double j11 = rad + 2 * y * y * drad + 6 * c.p1 * y + 2 * c.p2 * x;
+      const double det = j00 * j11 - j01 * j10;
+      if (std::abs(det) < 1e-12) break;
+      p -= Vec2((j11 * f.x() - j01 * f.y()) / det, (-j10 * f.x() + j00 * f.y()) / det);
+    }
+    return p;
+  }
   // Newton on f(p) = distort(p) - target with a numerical 2x2 Jacobian.
   Vec2 p = target;
   for (int it = 0; it < 20; ++it) {

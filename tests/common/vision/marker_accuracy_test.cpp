@@ -15,6 +15,7 @@ TEST(MarkerAccuracy, FiveHundredIndependentViewsMeetCornerAndPoseTargets) {
   RenderOptions ropt;
   ropt.noise_sigma = 4;
   ropt.blur_sigma_px = 0.7;
+  ropt.supersample = 6;  // 36 lattice samples per edge pixel: edge quantisation <= 1/72 px, keeps the test < 20 s
   MarkerDetectorConfig cfg;
   cfg.tracking = false;
   std::mt19937_64 rng(2024);
@@ -36,7 +37,8 @@ TEST(MarkerAccuracy, FiveHundredIndependentViewsMeetCornerAndPoseTargets) {
     MarkerWorkspace ws;
     const MarkerDetection d = detect_marker(r.image, cam, cfg, ws);
     if (!d.found && p.dist < 2.5)
-      std::printf("  lost: ./dbg %.3f %.2f %.2f %.2f %.2f %.2f %d: %s\n", p.dist, p.tilt, p.roll, p.az, p.u, p.v, n, d.lost_reason.c_str());
+      std::printf("  lost (dist %.3f m, tilt %.1f, roll %.1f, az %.1f, u %.1f, v %.1f, view %d): %s\n", p.dist, p.tilt,
+                  p.roll, p.az, p.u, p.v, n, d.lost_reason.c_str());
     score(r, d, true, st);
     ++n;
   }

@@ -19,6 +19,7 @@ TEST(MarkerTrackingAccuracy, TrackedSequencesHaveNoFlipsAndStableLabels) {
   RenderOptions ropt;
   ropt.noise_sigma = 4;
   ropt.blur_sigma_px = 0.7;
+  ropt.supersample = 6;  // 36 lattice samples per edge pixel: edge quantisation <= 1/72 px, keeps the test < 20 s
   MarkerDetectorConfig cfg;
   std::mt19937_64 rng(77);
   Stats first, tracked;

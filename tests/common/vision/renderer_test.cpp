@@ -113,7 +113,7 @@ TEST(Renderer, SameSeedGivesSameImageAndNoiseHasRequestedSigma) {
   EXPECT_NEAR(stddev[0], 4.0, 0.2);
 }
 
-TEST(Renderer, RendersAFrameInAFewMilliseconds) {
+TEST(Renderer, RendersAFrameFastEnoughForTests) {
   const CameraIntrinsics cam = default_synthetic_camera();
   RenderWorkspace ws;
   MarkerScene scene;
@@ -128,7 +128,7 @@ TEST(Renderer, RendersAFrameInAFewMilliseconds) {
   for (int i = 0; i < kN; ++i) render_marker_scene(cam, scene, opt, ws);
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / kN;
   std::printf("render 640x480 (noise, blur, clutter): %.2f ms/frame\n", ms);
-  EXPECT_LT(ms, 40.0);  // generous: a shared CI core; typically a few ms
+  EXPECT_LT(ms, 40.0);  // measured 10–30 ms on the shared 2-core dev VM (8×8 edge samples)
 }
 
 TEST(Renderer, ChessboardCornersAreInsideAndBoardIsDrawn) {

@@ -47,6 +47,9 @@ struct MarkerDetection {
   Mat6 covariance = Mat6::Zero();    ///< of [t (m); rotation vector (rad)], camera frame
   double ambiguity_ratio = 0;        ///< error of best / error of second pose solution (0..1)
   StageTimes stage_times;
+  // Added by the fast detector (marker_detector.hpp); zero/false from other detectors.
+  bool tracked = false;              ///< found inside the tracking window (no full-frame search)
+  double edge_fit_rms_px = 0;        ///< worst of the four edge-line fit residuals, pixels
 };
 
 /// The four corners of a square of side `side_m` in frame O, labels 1..4.

@@ -1,0 +1,108 @@
+#pragma once
+// Fast coloured-square marker detector (thesis §4.1–4.3 and §6.1, made fast and sub-pixel).
+//
+// Per frame (BGR, CV_8UC3, any size matching `cam`):
+//  1. find:    HSV test through a 32³ colour table (rebuilt when the range changes) on a
+//              grid decimated by `find_step_px`, 8-connected components, largest blob
+//              (full frame; skipped when tracking);
+//  2. segment: the exact fused per-pixel HSV test (hue wraps around red; saturation and
+//              value ranges; OpenCV's cvtColor rounding) at a step chosen from the blob size, in its bounding
+//              box (or the tracking window); optional opening + dilation 3×3 on that grid (the
+//              thesis's cleaning; off by default: with it 362/500 instead of 490/500 views were
+//              detected, the dilated outline moving the hull corners); the largest blob's
+//              convex hull (immune to holes; noise specks are not the largest blob), and its quadrilateral
+//              (farthest-point rule); solidity and quad/hull area checks;
+//  3. corners: Harris response (Eq. 4.1–4.5, k = 0.04, 3×3 block) in a small window around
+//              each hull corner, strongest point = first estimate (the thesis's Harris step);
+//  4. refine:  per edge, gradient-weighted centroid of the 1-D profile across the edge at
+//              each pixel column/row (channel = projection of BGR on the inside−outside
+//              colour difference), undistorted (exact Brown inverse), total-least-squares
+//              line fit (as the paper 000 §2.2 does for vertices), corners = intersections
+//              of neighbouring lines; two passes. Alternative: cv::cornerSubPix.
+//  5. pose:    estimate_square_pose (pose_lm.hpp) on the undistorted corners.
+// Labels (see marker_types.hpp): corners are ordered clockwise in the image; without a
+// previous detection, label 1 is the corner whose direction from the square's centre is
+// nearest the image's up-left diagonal (thesis rule generalised: correct for in-plane
+// rotations in (−45°, +45°)); while tracking, the cyclic order closest to the predicted
+// previous corners is kept, so labels stay stable through any rotation.
+// Not a clean square (touching the image border, occluded, too small, not convex or not
+// quadrilateral, bent edges, poor square fit) → found = false with `lost_reason`.
+// Tracking: after a detection the constant-velocity prediction of the corners is refined
+// directly (edge lines; no segmentation) when the colour inside still matches; else the
+// window around the prediction is segmented; if that fails, the same call searches the
+// full frame.
+// Buffers live in MarkerWorkspace (reused); what still allocates per frame: cv::convexHull's
+// and cv::solvePnPGeneric's internals (small) and `lost_reason` when a frame is lost.
+// Throws std::invalid_argument on an invalid config, camera or image type (values printed).
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "vgrasp/geometry/pose.hpp"
+#include "vgrasp/vision/camera_model.hpp"
+#include "vgrasp/vision/marker_types.hpp"
+#include "vgrasp/vision/pose_lm.hpp"
+
+namespace vgrasp::vision {
+
+enum class CornerRefinement { kEdgeLines, kCornerSubPix, kHarrisOnly };
+
+struct MarkerDetectorConfig {
+  HsvRange hsv = default_red_range();
+  double marker_side_m = 0.10;
+  CornerRefinement refinement = CornerRefinement::kEdgeLines;  ///< kEdgeLines is more accurate (see test)
+  int find_step_px = 4;             ///< decimation of the full-frame search
+  int min_blob_samples = 6;         ///< at find_step_px
+  double min_side_px = 8;           ///< shortest refined side
+  double border_margin_px = 2;      ///< corners closer than this to the image border → LOST
+  double min_solidity = 0.85;       ///< blob samples / lattice count of its convex hull
+  double min_quad_hull_ratio = 0.88;///< area of the 4-corner quad / area of the hull
+  double max_edge_rms_px = 0.6;     ///< line-fit residual (bent edge = occlusion)
+  double min_edge_support = 0.75;   ///< fraction of scans with a clean contrast step
+  double max_reprojection_rms_px = 0.6;  ///< a clean square fits to ~0.05 px
+  double max_split_ratio = 0.2;     ///< another same-colour blob this large, adjacent → LOST
+  bool thesis_morphology = false;   ///< opening + dilation 3×3 before labelling (see above)
+  bool tracking = true;
+  double roi_margin_frac = 0.35;    ///< tracking window margin, fraction of the marker side
+  double roi_margin_min_px = 12;
+  PoseLmOptions pose;
+  /// Empty when usable, else which field is wrong.
+  std::string validate() const;
+};
+
+/// Preallocated buffers and the tracking state (one per camera stream; not thread-safe).
+struct MarkerWorkspace {
+  std::vector<std::uint8_t> mask, mask2;
+  std::vector<std::int32_t> label;
+  std::vector<std::int32_t> stack;
+  std::vector<cv::Point> pts, hull;
+  std::vector<float> profile;
+  std::vector<std::uint8_t> lut;  ///< 32³ HSV-range table for the decimated search
+  HsvRange lut_range;
+  cv::Mat grey_patch;
+  // Tracking state.
+  bool have_prev = false, have_prev2 = false;
+  std::array<Vec2, 4> prev_corners{}, prev2_corners{};
+  Pose prev_X_CO = Pose::Identity();
+  int frames_since_full = 0;
+  void reset_tracking() { have_prev = have_prev2 = false; }
+};
+
+/// Detects the marker in `bgr` and fills `out` (capacity reused). Updates the tracking state.
+void detect_marker(const cv::Mat& bgr, const CameraIntrinsics& cam, const MarkerDetectorConfig& cfg,
+                   MarkerWorkspace& ws, MarkerDetection& out);
+
+/// Convenience overload returning by value.
+MarkerDetection detect_marker(const cv::Mat& bgr, const CameraIntrinsics& cam, const MarkerDetectorConfig& cfg,
+                              MarkerWorkspace& ws);
+
+/// The fused HSV test of one BGR pixel (exposed for tests: equals cvtColor+inRange).
+bool hsv_in_range(std::uint8_t b, std::uint8_t g, std::uint8_t r, const HsvRange& range);
+
+/// Labels four clockwise corners: first-frame rule (index of label 1 = up-left-most direction).
+int first_label_index(const std::array<Vec2, 4>& clockwise_px);
+
+}  // namespace vgrasp::vision

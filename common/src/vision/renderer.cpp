@@ -1,0 +1,410 @@
+#include "vgrasp/vision/renderer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+
+#include <opencv2/imgproc.hpp>
+
+#include "vgrasp/vision/marker_types.hpp"
+#include "vgrasp/vision/projection.hpp"
+
+namespace vgrasp::vision {
+namespace {
+
+struct Quad {
+  Vec3 p0, ea, eb, n;
+  double inv_la2 = 0, inv_lb2 = 0;
+  double n_p0 = 0;
+  cv::Vec3f bright, dark;
+  const cv::Mat* texture = nullptr;
+  int checker_a = 0, checker_b = 0;
+  int id = 0;
+  bool one_sided = false;
+  int u0 = 0, u1 = 0, v0 = 0, v1 = 0;  // pixel-corner-grid bbox (inclusive)
+};
+
+struct Hit {
+  int id;  // -1 = background
+  cv::Vec3f colour;
+};
+
+cv::Vec3f to_vec3f(const Vec3& v, double s) {
+  return {static_cast<float>(v.x() * s), static_cast<float>(v.y() * s), static_cast<float>(v.z() * s)};
+}
+
+bool same_camera(const CameraIntrinsics& a, const CameraIntrinsics& b) {
+  return a.width == b.width && a.height == b.height && a.fx == b.fx && a.fy == b.fy && a.cx == b.cx &&
+         a.cy == b.cy && a.skew == b.skew && a.distortion == b.distortion;
+}
+
+void prepare_rays(const CameraIntrinsics& cam, RenderWorkspace& ws) {
+  if (ws.ready && same_camera(ws.cam, cam)) return;
+  const std::string err = cam.validate();
+  if (!err.empty()) throw std::invalid_argument("render: invalid camera: " + err);
+  const int gw = cam.width + 1, gh = cam.height + 1;
+  ws.rays.resize(static_cast<size_t>(gw) * gh);
+  for (int j = 0; j < gh; ++j)
+    for (int i = 0; i < gw; ++i) ws.rays[static_cast<size_t>(j) * gw + i] = undistort_pixel(cam, Vec2(i - 0.5, j - 0.5));
+  ws.ids.resize(ws.rays.size());
+  ws.colours.resize(ws.rays.size());
+  ws.cam = cam;
+  ws.ready = true;
+}
+
+inline Hit trace(const Quad* const* active, int n_active, const Vec2& ray, const cv::Vec3f& bg) {
+  const Vec3 r(ray.x(), ray.y(), 1.0);
+  double best_t = 1e30;
+  const Quad* best = nullptr;
+  double best_a = 0, best_b = 0;
+  for (int k = 0; k < n_active; ++k) {
+    const Quad& q = *active[k];
+    const double den = q.n.dot(r);
+    if (std::abs(den) < 1e-15) continue;
+    const double t = q.n_p0 / den;
+    if (t <= 1e-6 || t >= best_t) continue;
+    const Vec3 d = t * r - q.p0;
+    const double a = d.dot(q.ea) * q.inv_la2;
+    if (a < 0 || a > 1) continue;
+    const double b = d.dot(q.eb) * q.inv_lb2;
+    if (b < 0 || b > 1) continue;
+    best_t = t;
+    best = &q;
+    best_a = a;
+    best_b = b;
+  }
+  if (!best) return {-1, bg};
+  const Quad& q = *best;
+  if (q.texture) {
+    const int cols = q.texture->cols, rows = q.texture->rows;
+    const int ia = std::min(cols - 1, static_cast<int>(best_a * cols));
+    const int ib = std::min(rows - 1, static_cast<int>(best_b * rows));
+    const float v = q.texture->at<std::uint8_t>(ib, ia) / 255.0f;
+    return {q.id * 65536 + 1 + ib * cols + ia, q.dark + (q.bright - q.dark) * v};
+  }
+  if (q.checker_a > 0 && q.checker_b > 0) {
+    const int ia = std::min(q.checker_a - 1, static_cast<int>(best_a * q.checker_a));
+    const int ib = std::min(q.checker_b - 1, static_cast<int>(best_b * q.checker_b));
+    const bool dark = ((ia + ib) % 2) == 0;
+    return {q.id * 65536 + (dark ? 1 : 2), dark ? q.dark : q.bright};
+  }
+  return {q.id * 65536, q.bright};
+}
+
+void compute_bbox(const CameraIntrinsics& cam, Quad& q) {
+  const int W = cam.width, H = cam.height;
+  if (q.one_sided && q.n_p0 >= 0) {  // camera behind a one-sided quad: invisible
+    q.u0 = q.v0 = 0;
+    q.u1 = q.v1 = -1;
+    return;
+  }
+  q.u0 = 0;
+  q.v0 = 0;
+  q.u1 = W;
+  q.v1 = H;
+  double umin = 1e30, umax = -1e30, vmin = 1e30, vmax = -1e30, rmax = 0;
+  const Vec3 c[4] = {q.p0, q.p0 + q.ea, q.p0 + q.ea + q.eb, q.p0 + q.eb};
+  constexpr int kSteps = 24;
+  for (int e = 0; e < 4; ++e) {
+    for (int s = 0; s < kSteps; ++s) {
+      const Vec3 p = c[e] + (c[(e + 1) % 4] - c[e]) * (static_cast<double>(s) / kSteps);
+      if (p.z() < 1e-3) return;  // crosses behind the camera: no culling
+      const Vec2 xn(p.x() / p.z(), p.y() / p.z());
+      rmax = std::max(rmax, xn.norm());
+      const Vec2 uv = normalized_to_pixel(cam, xn);
+      umin = std::min(umin, uv.x());
+      umax = std::max(umax, uv.x());
+      vmin = std::min(vmin, uv.y());
+      vmax = std::max(vmax, uv.y());
+    }
+  }
+  if (rmax > 3.0 || !distortion_monotonic_up_to(cam, rmax * 1.05)) return;
+  // Pixel-corner grid index g covers position g - 0.5; margin for edge curvature between samples.
+  const double m = 3.0 + 0.02 * std::max(umax - umin, vmax - vmin);
+  q.u0 = std::clamp(static_cast<int>(std::floor(umin - m + 0.5)), 0, W);
+  q.u1 = std::clamp(static_cast<int>(std::ceil(umax + m + 0.5)), -1, W);
+  q.v0 = std::clamp(static_cast<int>(std::floor(vmin - m + 0.5)), 0, H);
+  q.v1 = std::clamp(static_cast<int>(std::ceil(vmax + m + 0.5)), -1, H);
+  if (umax < -m - 1 || vmax < -m - 1 || umin > W + m || vmin > H + m) {
+    q.u1 = -1;  // entirely outside
+    q.v1 = -1;
+  }
+}
+
+Quad make_quad(const SceneQuad& s, const Pose& X_CS, const Vec3& light_S, int id) {
+  Quad q;
+  q.p0 = X_CS * s.p0;
+  q.ea = X_CS.linear() * s.ea;
+  q.eb = X_CS.linear() * s.eb;
+  q.n = q.ea.cross(q.eb).normalized();
+  q.n_p0 = q.n.dot(q.p0);
+  q.inv_la2 = 1.0 / q.ea.squaredNorm();
+  q.inv_lb2 = 1.0 / q.eb.squaredNorm();
+  double shade = 1.0;
+  if (s.shaded) {
+    const Vec3 n_S = s.ea.cross(s.eb).normalized();
+    shade = 0.6 + 0.4 * std::abs(n_S.dot(light_S));
+  }
+  q.bright = to_vec3f(s.bgr, shade);
+  q.dark = to_vec3f(s.dark_bgr, shade);
+  if (!s.texture.empty()) {
+    if (s.texture.type() != CV_8UC1)
+      throw std::invalid_argument("render: SceneQuad.texture must be CV_8UC1, got type " + std::to_string(s.texture.type()));
+    q.texture = &s.texture;
+  }
+  q.one_sided = s.one_sided;
+  q.checker_a = s.checker_a;
+  q.checker_b = s.checker_b;
+  q.id = id;
+  return q;
+}
+
+cv::Mat render_quads(const CameraIntrinsics& cam, std::vector<Quad>& quads, const cv::Vec3f& bg,
+                     const RenderOptions& opt, RenderWorkspace& ws) {
+  if (opt.supersample < 1 || opt.supersample > 16)
+    throw std::invalid_argument("render: supersample must be 1..16, got " + std::to_string(opt.supersample));
+  if (!(opt.noise_sigma >= 0) || !(opt.blur_sigma_px >= 0) || !(opt.exposure_gain >= 0))
+    throw std::invalid_argument("render: noise_sigma, blur_sigma_px, exposure_gain must be >= 0, got " +
+                                std::to_string(opt.noise_sigma) + ", " + std::to_string(opt.blur_sigma_px) + ", " +
+                                std::to_string(opt.exposure_gain));
+  prepare_rays(cam, ws);
+  const int W = cam.width, H = cam.height, gw = W + 1;
+  for (auto& q : quads) compute_bbox(cam, q);
+
+  // Pass 1 (quad-major, like a rasteriser): nearest hit per pixel-corner ray within each quad's bbox.
+  const size_t ng = ws.rays.size();
+  ws.best_t.assign(ng, 1e30);
+  ws.best_q.assign(ng, -1);
+  for (size_t k = 0; k < quads.size(); ++k) {
+    const Quad& q = quads[k];
+    for (int j = q.v0; j <= q.v1; ++j)
+      for (int i = q.u0; i <= q.u1; ++i) {
+        const size_t g = static_cast<size_t>(j) * gw + i;
+        const Vec2& ry = ws.rays[g];
+        const Vec3 r(ry.x(), ry.y(), 1.0);
+        const double den = q.n.dot(r);
+        if (std::abs(den) < 1e-15) continue;
+        const double t = q.n_p0 / den;
+        if (t <= 1e-6 || t >= ws.best_t[g]) continue;
+        const Vec3 d = t * r - q.p0;
+        const double a = d.dot(q.ea) * q.inv_la2;
+        if (a < 0 || a > 1) continue;
+        const double b = d.dot(q.eb) * q.inv_lb2;
+        if (b < 0 || b > 1) continue;
+        ws.best_t[g] = t;
+        ws.best_q[g] = static_cast<int>(k);
+      }
+  }
+  // Pass 2: surface id and colour of each corner ray (re-trace against the winner only).
+  for (size_t g = 0; g < ng; ++g) {
+    const int k = ws.best_q[g];
+    const Quad* qp = k >= 0 ? &quads[static_cast<size_t>(k)] : nullptr;
+    const Hit h = qp ? trace(&qp, 1, ws.rays[g], bg) : Hit{-1, bg};
+    ws.ids[g] = h.id;
+    ws.colours[g] = h.colour;
+  }
+  std::vector<const Quad*> active;
+  active.reserve(quads.size());
+  ws.accum.create(H, W, CV_32FC3);
+  // N² samples on a rank-1 lattice: every sample has a distinct x and a distinct y offset,
+  // so even axis-aligned edges are quantised to 1/N² of a pixel (not 1/N).
+  const int ns = opt.supersample * opt.supersample;
+  const double inv_ns = 1.0 / ns;
+  int lattice = std::max(1, static_cast<int>(std::lround(0.618034 * ns)));
+  while (std::gcd(lattice, ns) != 1) ++lattice;
+  for (int y = 0; y < H; ++y) {
+    auto* out = ws.accum.ptr<cv::Vec3f>(y);
+    for (int x = 0; x < W; ++x) {
+      const size_t g00 = static_cast<size_t>(y) * gw + x, g10 = g00 + 1, g01 = g00 + gw, g11 = g01 + 1;
+      const int id = ws.ids[g00];
+      if (ws.ids[g10] == id && ws.ids[g01] == id && ws.ids[g11] == id) {
+        out[x] = ws.colours[g00];
+        continue;
+      }
+      // Edge pixel: area sampling, rays interpolated bilinearly across the pixel.
+      active.clear();
+      for (const auto& q : quads)
+        if (x >= q.u0 - 1 && x <= q.u1 + 1 && y >= q.v0 - 1 && y <= q.v1 + 1) active.push_back(&q);
+      const Vec2 &r00 = ws.rays[g00], &r10 = ws.rays[g10], &r01 = ws.rays[g01], &r11 = ws.rays[g11];
+      cv::Vec3f sum(0, 0, 0);
+      for (int k = 0; k < ns; ++k) {
+        const double fx = (k + 0.5) * inv_ns, fy = (((k * lattice) % ns) + 0.5) * inv_ns;
+        const Vec2 left = r00 + (r01 - r00) * fy, right = r10 + (r11 - r10) * fy;
+        sum += trace(active.data(), static_cast<int>(active.size()), left + (right - left) * fx, bg).colour;
+      }
+      out[x] = sum * static_cast<float>(inv_ns);
+    }
+  }
+
+  const cv::Scalar gains(opt.exposure_gain * opt.white_balance_bgr.x(), opt.exposure_gain * opt.white_balance_bgr.y(),
+                         opt.exposure_gain * opt.white_balance_bgr.z());
+  cv::multiply(ws.accum, gains, ws.accum);
+  if (opt.blur_sigma_px > 0) cv::GaussianBlur(ws.accum, ws.accum, cv::Size(0, 0), opt.blur_sigma_px);
+  if (opt.noise_sigma > 0) {
+    ws.noise.create(H, W, CV_32FC3);
+    cv::RNG rng(opt.seed * 2654435761ULL + 12345);
+    rng.fill(ws.noise, cv::RNG::NORMAL, 0.0, opt.noise_sigma);
+    ws.accum += ws.noise;
+  }
+  cv::Mat img;
+  ws.accum.convertTo(img, CV_8UC3);
+  return img;
+}
+
+SceneQuad box_face(const Vec3& p0, const Vec3& ea, const Vec3& eb, const Vec3& bgr) {
+  SceneQuad q;
+  q.p0 = p0;
+  q.ea = ea;
+  q.eb = eb;
+  q.bgr = bgr;
+  return q;
+}
+
+}  // namespace
+
+RenderResult render_marker_scene(const CameraIntrinsics& cam, const MarkerScene& scene, const RenderOptions& opt,
+                                 RenderWorkspace& ws) {
+  if (!(scene.marker_side_m > 0) || !(scene.box_size_m.minCoeff() > 0) ||
+      scene.box_size_m.x() < scene.marker_side_m || scene.box_size_m.y() < scene.marker_side_m)
+    throw std::invalid_argument("render_marker_scene: need marker_side_m > 0 and a box at least as large, got side " +
+                                std::to_string(scene.marker_side_m) + " m, box " + std::to_string(scene.box_size_m.x()) +
+                                " x " + std::to_string(scene.box_size_m.y()) + " m");
+  if (!is_valid_pose(scene.X_CO)) throw std::invalid_argument("render_marker_scene: X_CO is not a valid rigid transform");
+  const double s = scene.marker_side_m, bw = scene.box_size_m.x(), bh = scene.box_size_m.y(), bd = scene.box_size_m.z();
+  const Vec3 white{225, 225, 222};
+  std::vector<SceneQuad> sq;
+  sq.reserve(32);
+  // Marker (at z = 0 exactly, as the GT corners) and the box (front face 1 µm behind it).
+  if (!scene.texture.empty()) {
+    if (!(scene.texture_side_m >= s))
+      throw std::invalid_argument("render_marker_scene: texture_side_m must be >= marker_side_m, got " +
+                                  std::to_string(scene.texture_side_m));
+    const double h = scene.texture_side_m / 2;
+    SceneQuad m = box_face(Vec3(-h, h, 0), Vec3(2 * h, 0, 0), Vec3(0, -2 * h, 0), white);
+    m.texture = scene.texture;
+    sq.push_back(m);
+  } else {
+    sq.push_back(box_face(Vec3(-s / 2, s / 2, 0), Vec3(s, 0, 0), Vec3(0, -s, 0), scene.marker_bgr));
+  }
+  const double x0 = -bw / 2, x1 = bw / 2, y0 = -bh / 2, y1 = bh / 2, zf = -1e-6, zb = -bd;
+  sq.push_back(box_face(Vec3(x0, y0, zf), Vec3(bw, 0, 0), Vec3(0, bh, 0), white));              // front
+  sq.push_back(box_face(Vec3(x0, y1, zf), Vec3(bw, 0, 0), Vec3(0, 0, zb - zf), white * 0.97));  // top
+  sq.push_back(box_face(Vec3(x0, y0, zf), Vec3(0, bh, 0), Vec3(0, 0, zb - zf), white * 0.95));  // left
+  sq.push_back(box_face(Vec3(x1, y0, zf), Vec3(0, bh, 0), Vec3(0, 0, zb - zf), white * 0.95));  // right
+  if (scene.environment) {
+    // Table top at the box's bottom, extending behind and beside the box (front edge flush with the face).
+    // Table and floor are one-sided (seen from above only): views from below see no floor.
+    sq.push_back(box_face(Vec3(-0.7, y0, -0.9), Vec3(0, 0, 0.9), Vec3(1.4, 0, 0), Vec3(70, 110, 150)));
+    sq.back().one_sided = true;
+    sq.push_back(box_face(Vec3(-6, y0 - 0.75, -1.5), Vec3(0, 0, 12), Vec3(12, 0, 0), Vec3(105, 108, 115)));  // floor
+    sq.back().one_sided = true;
+    sq.push_back(box_face(Vec3(-6, y0 - 0.75, -1.5), Vec3(12, 0, 0), Vec3(0, 5, 0), Vec3(175, 182, 186)));   // wall
+  }
+  std::mt19937_64 rng(scene.clutter_seed);
+  std::uniform_real_distribution<double> U(0, 1);
+  auto add_object = [&](double x, double z_front, double w, double h, const Vec3& bgr, bool on_wall) {
+    const double yb = on_wall ? y0 - 0.75 + 0.6 + U(rng) * 1.2 : y0;
+    sq.push_back(box_face(Vec3(x, yb, z_front), Vec3(w, 0, 0), Vec3(0, h, 0), bgr));
+    if (!on_wall) sq.push_back(box_face(Vec3(x, yb + h, z_front), Vec3(w, 0, 0), Vec3(0, 0, -w), bgr * 0.9));
+  };
+  if (scene.clutter && scene.environment) {
+    const Vec3 colours[] = {{160, 80, 40}, {60, 150, 60}, {40, 190, 215}, {120, 60, 120}, {30, 30, 30}, {200, 160, 90}};
+    for (int k = 0; k < 6; ++k) {
+      const bool wall = k >= 4;
+      const double x = -0.65 + U(rng) * 1.1, z = wall ? -1.499 : -(0.3 + U(rng) * 0.5);
+      add_object(x, z, 0.05 + U(rng) * 0.15, 0.05 + U(rng) * 0.2, colours[k], wall);
+    }
+  }
+  if (scene.red_clutter && scene.environment) {
+    for (int k = 0; k < 4; ++k) {
+      const bool wall = k >= 2;
+      const double sz = s * (0.25 + 0.4 * U(rng));  // smaller than the target
+      const double x = (U(rng) < 0.5 ? -0.6 : 0.2) + U(rng) * 0.35, z = wall ? -1.498 : -(0.25 + U(rng) * 0.5);
+      add_object(x, z, sz, sz, scene.marker_bgr, wall);
+    }
+  }
+  for (const auto& q : scene.extra_quads_O) sq.push_back(q);
+
+  const Vec3 light_O = Vec3(-0.3, 0.6, 0.75).normalized();
+  std::vector<Quad> quads;
+  quads.reserve(sq.size());
+  for (size_t k = 0; k < sq.size(); ++k) quads.push_back(make_quad(sq[k], scene.X_CO, light_O, static_cast<int>(k)));
+
+  RenderResult r;
+  r.image = render_quads(cam, quads, cv::Vec3f(150, 150, 150), opt, ws);
+  const auto corners_O = marker_corners_O(s);
+  r.corners_in_image = true;
+  for (int k = 0; k < 4; ++k) {
+    const Vec3 p_C = scene.X_CO * corners_O[k];
+    r.corners_px[k] = p_C.z() > 0 ? project_point_px(cam, p_C) : Vec2(-1e9, -1e9);
+    if (!(r.corners_px[k].x() >= 0 && r.corners_px[k].x() <= cam.width - 1 && r.corners_px[k].y() >= 0 &&
+          r.corners_px[k].y() <= cam.height - 1))
+      r.corners_in_image = false;
+  }
+  r.centre_px = project_point_px(cam, scene.X_CO.translation());
+  r.X_CO = scene.X_CO;
+  return r;
+}
+
+ChessboardRender render_chessboard(const CameraIntrinsics& cam, const ChessboardScene& scene, const RenderOptions& opt,
+                                   RenderWorkspace& ws) {
+  if (scene.inner_cols < 2 || scene.inner_rows < 2 || !(scene.square_m > 0) || !(scene.margin_squares >= 0))
+    throw std::invalid_argument("render_chessboard: need inner_cols, inner_rows >= 2, square_m > 0, got " +
+                                std::to_string(scene.inner_cols) + ", " + std::to_string(scene.inner_rows) + ", " +
+                                std::to_string(scene.square_m));
+  const double sq = scene.square_m, m = scene.margin_squares * sq;
+  const int nc = scene.inner_cols + 1, nr = scene.inner_rows + 1;
+  std::vector<SceneQuad> quads;
+  SceneQuad board;
+  board.p0 = Vec3(-sq, -sq, 0);
+  board.ea = Vec3(nc * sq, 0, 0);
+  board.eb = Vec3(0, nr * sq, 0);
+  board.checker_a = nc;
+  board.checker_b = nr;
+  board.bgr = Vec3(235, 235, 235);
+  board.dark_bgr = Vec3(20, 20, 20);
+  board.shaded = false;
+  quads.push_back(board);
+  SceneQuad margin;
+  margin.p0 = Vec3(-sq - m, -sq - m, 1e-6);
+  margin.ea = Vec3(nc * sq + 2 * m, 0, 0);
+  margin.eb = Vec3(0, nr * sq + 2 * m, 0);
+  margin.bgr = Vec3(235, 235, 235);
+  margin.shaded = false;
+  quads.push_back(margin);
+  SceneQuad wall;
+  wall.p0 = Vec3(-5, -5, 0.5);
+  wall.ea = Vec3(10, 0, 0);
+  wall.eb = Vec3(0, 10, 0);
+  wall.bgr = Vec3(120, 125, 130);
+  wall.shaded = false;
+  quads.push_back(wall);
+  std::vector<Quad> q;
+  for (size_t k = 0; k < quads.size(); ++k) q.push_back(make_quad(quads[k], scene.X_CB, Vec3::UnitZ(), static_cast<int>(k)));
+  ChessboardRender r;
+  r.image = render_quads(cam, q, cv::Vec3f(120, 125, 130), opt, ws);
+  r.all_corners_in_image = true;
+  for (int j = 0; j < scene.inner_rows; ++j)
+    for (int i = 0; i < scene.inner_cols; ++i) {
+      const Vec3 p_C = scene.X_CB * Vec3(i * sq, j * sq, 0);
+      const Vec2 uv = p_C.z() > 0 ? project_point_px(cam, p_C) : Vec2(-1e9, -1e9);
+      r.corners_px.push_back(uv);
+      if (!(uv.x() >= 0 && uv.x() <= cam.width - 1 && uv.y() >= 0 && uv.y() <= cam.height - 1))
+        r.all_corners_in_image = false;
+    }
+  return r;
+}
+
+cv::Mat render_quads_C(const CameraIntrinsics& cam, const std::vector<SceneQuad>& quads_C, const Vec3& bg_bgr,
+                       const RenderOptions& opt, RenderWorkspace& ws) {
+  std::vector<Quad> q;
+  const Vec3 light_C = Vec3(0.2, -0.5, -0.85).normalized();
+  for (size_t k = 0; k < quads_C.size(); ++k)
+    q.push_back(make_quad(quads_C[k], Pose::Identity(), light_C, static_cast<int>(k)));
+  return render_quads(cam, q, to_vec3f(bg_bgr, 1.0), opt, ws);
+}
+
+}  // namespace vgrasp::vision
