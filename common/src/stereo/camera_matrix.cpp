@@ -106,7 +106,7 @@ Mat34 calibrate_dlt(const std::vector<Vec3>& p_W, const std::vector<Vec2>& uv_px
 CameraDecomposition decompose(const Mat34& P_in) {
   Mat3 M = P_in.leftCols<3>();
   const double det = M.determinant();
-  if (!std::isfinite(det) || std::abs(det) < 1e-12 * std::pow(M.norm(), 3)) {
+  if (!std::isfinite(det) || !(std::abs(det) > 1e-12 * std::pow(M.norm(), 3))) {
     std::ostringstream os;
     os << "decompose: left 3x3 block of P is singular (det " << det << "), P =\n" << P_in;
     throw std::invalid_argument(os.str());

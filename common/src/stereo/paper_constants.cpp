@@ -21,7 +21,18 @@ AxesCrossing optical_axes_crossing(const Mat34& P_L, const Mat34& P_R) {
 
 std::vector<Vec3> calibration_plate_points_m(int positions, double plate_step_m,
                                              double grid_step_m) {
-  const Vec3 c = optical_axes_crossing(H_L_m(), H_R_m()).p_W;
+  // Start at the optical-axes crossing, then slide along world y until the
+  // mean image row of both cameras is the image centre (the principal points
+  // sit high, v ≈ 172, so the crossing itself is near the top edge).
+  Vec3 c = optical_axes_crossing(H_L_m(), H_R_m()).p_W;
+  for (int it = 0; it < 5; ++it) {
+    const double v = 0.5 * (project(H_L_m(), c).y() + project(H_R_m(), c).y());
+    const double dv_dy = 0.5 * ((project(H_L_m(), c + Vec3(0, 1e-4, 0)).y() +
+                                 project(H_R_m(), c + Vec3(0, 1e-4, 0)).y()) -
+                                (project(H_L_m(), c).y() + project(H_R_m(), c).y())) /
+                         1e-4;
+    c.y() += (kImageHeight / 2.0 - v) / dv_dy;
+  }
   std::vector<Vec3> pts;
   pts.reserve(static_cast<size_t>(positions) * 9);
   for (int k = 0; k < positions; ++k) {

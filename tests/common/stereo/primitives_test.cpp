@@ -90,41 +90,74 @@ TEST(Primitives, SphereCorrectedFormulasAndConeTangencyAreExactPrintedOnesAreNot
   }
 }
 
+// H_L/H_R with the focal lengths halved: the 8 mm lenses of the sphere experiment.
+std::pair<Mat34, Mat34> rig_8mm() {
+  auto half = [](const Mat34& P) {
+    const CameraDecomposition d = decompose(P);
+    Mat3 K = d.K;
+    K.topRows<2>().leftCols<2>() *= 0.5;
+    return compose(K, d.R_CW, d.p_WC);
+  };
+  return {half(paper::H_L_m()), half(paper::H_R_m())};
+}
+
 TEST(Primitives, SphereRadiusFromRenderedStereoImagesIsWellUnderPapersPointEightPercent) {
-  // The paper's 1.885 cm sphere (Table 1: errors 0.82 %, 0.74 %), rendered at
-  // three depths across the calibrated volume, edges detected in a
-  // rectangle, ellipse fitted in K⁻¹ coordinates, both methods.
-  std::printf("depth[m]  cone r err   corrected r err   centre err cone/corr [mm]\n");
-  int seed = 1;
-  for (double dz : {-0.04, 0.0, 0.04}) {
-    const Vec3 c = plate_centre() + Vec3(0, 0, dz);
-    const SphereCase s = sphere_case(c);
+  // The paper's 1.885 cm sphere (Table 1: errors 0.82 %, 0.74 %), rendered,
+  // edges detected in a rectangle, ellipse fitted in K⁻¹ coordinates, both
+  // methods. Rigs: H_L/H_R (16 mm) at three depths across the calibrated
+  // volume, and H_L/H_R with f halved (8 mm, as in the sphere experiment)
+  // at the paper's distances: its printed major axes (≈ 122 px and 100 px,
+  // f ≈ 980 px) put the sphere ≈ 0.30 m and ≈ 0.37 m from the cameras.
+  const CameraDecomposition dL = decompose(paper::H_L_m()), dR = decompose(paper::H_R_m());
+  const Vec3 bis = (dL.optical_axis_W() + dR.optical_axis_W()).normalized();
+  const Vec3 cross = paper::optical_axes_crossing(paper::H_L_m(), paper::H_R_m()).p_W;
+  struct Case {
+    const char* rig;
+    Mat34 PL, PR;
+    Vec3 centre;
+  };
+  const auto [L8, R8] = rig_8mm();
+  const std::vector<Case> cases{
+      {"16 mm", paper::H_L_m(), paper::H_R_m(), plate_centre() + Vec3(0, 0, -0.04)},
+      {"16 mm", paper::H_L_m(), paper::H_R_m(), plate_centre()},
+      {"16 mm", paper::H_L_m(), paper::H_R_m(), plate_centre() + Vec3(0, 0, 0.04)},
+      {" 8 mm", L8, R8, cross - 0.07 * bis},
+      {" 8 mm", L8, R8, cross},
+  };
+  std::printf("rig    depth[m]  major axis L [px]  cone r err   corrected r err   centre err cone/corr [mm]\n");
+  unsigned seed = 1;
+  for (const Case& cs : cases) {
+    const Vec3 c = cs.centre;
+    const Mat3 Qtrue[2] = {sphere_image_conic(cs.PL, c, paper::kSphereRadius_m),
+                           sphere_image_conic(cs.PR, c, paper::kSphereRadius_m)};
     Mat3 Qfit[2];
     std::pair<Vec2, Vec2> e[2];
+    double major_px = 0;
     for (int k = 0; k < 2; ++k) {
-      const Mat34 P = k ? paper::H_R_m() : paper::H_L_m();
+      const Mat34& P = k ? cs.PR : cs.PL;
       cv::Mat img(paper::kImageHeight, paper::kImageWidth, CV_8U, cv::Scalar(50));
-      fill_ellipse_aa(img, k ? s.QR : s.QL, 190);
+      fill_ellipse_aa(img, Qtrue[k], 190);
       blur_and_noise(img, 1.0, 2.0, seed++);
-      const auto E = ellipse_from_conic(k ? s.QR : s.QL);
+      const auto E = ellipse_from_conic(Qtrue[k]);
       ASSERT_TRUE(E.has_value());
+      if (k == 0) major_px = 2 * E->a;
       const int m = static_cast<int>(E->a) + 8;
       const cv::Rect rect(static_cast<int>(E->centre.x()) - m, static_cast<int>(E->centre.y()) - m, 2 * m, 2 * m);
+      ASSERT_TRUE((rect & cv::Rect(0, 0, img.cols, img.rows)) == rect) << cs.rig;
       const Mat3 K = decompose(P).K;
       const EllipseFeature f = fit_ellipse_in_rect(img, rect, EdgeOptions{}, K);
       ASSERT_EQ(f.status, FeatureStatus::kOk) << f.reason;
       Qfit[k] = f.ellipse_px.Q;
       e[k] = *major_axis_ends_px(f.ellipse_norm->Q, K);
     }
-    const Sphere cone = sphere_cone_tangency(paper::H_L_m(), paper::H_R_m(), Qfit[0], Qfit[1]);
-    const Sphere corr = sphere_paper_corrected(paper::H_L_m(), paper::H_R_m(), e[0].first,
-                                               e[0].second, e[1].first, e[1].second);
+    const Sphere cone = sphere_cone_tangency(cs.PL, cs.PR, Qfit[0], Qfit[1]);
+    const Sphere corr = sphere_paper_corrected(cs.PL, cs.PR, e[0].first, e[0].second, e[1].first, e[1].second);
     ASSERT_TRUE(cone.ok && corr.ok);
     const double r = paper::kSphereRadius_m;
-    const double depth = depth_in_camera(paper::H_L_m(), c);
-    std::printf("%.3f     %+.3f %%     %+.3f %%          %.3f / %.3f\n", depth,
-                100 * (cone.radius_m - r) / r, 100 * (corr.radius_m - r) / r,
-                1e3 * (cone.centre_W() - c).norm(), 1e3 * (corr.centre_W() - c).norm());
+    std::printf("%s  %.3f     %6.1f             %+.3f %%     %+.3f %%          %.3f / %.3f\n", cs.rig,
+                (c - decompose(cs.PL).p_WC).norm(), major_px, 100 * (cone.radius_m - r) / r,
+                100 * (corr.radius_m - r) / r, 1e3 * (cone.centre_W() - c).norm(),
+                1e3 * (corr.centre_W() - c).norm());
     EXPECT_LT(std::abs(cone.radius_m - r) / r, 0.002);  // paper: 0.74–0.82 %
     EXPECT_LT(std::abs(corr.radius_m - r) / r, 0.004);
     EXPECT_LT((cone.centre_W() - c).norm(), 0.5e-3);

@@ -111,6 +111,24 @@ TEST(Registration, ThreeViewpointsChainIntoTheFirstFrame) {
   for (size_t i = 0; i < p0.size(); ++i) EXPECT_LT((back[i] - p0[i]).norm(), 1e-9);
 }
 
+TEST(Registration, TwoLocalModelsMergeIntoTheWholeObject) {
+  // View A sees vertices 0..5, view B sees 2..7 (in its own frame); 2..5 are common.
+  const auto obj = object_points();
+  const Pose X_AB = motion(76.4 * kDeg, Vec3(0.014, 1, -0.02));
+  const std::vector<Vec3> A(obj.begin(), obj.begin() + 6);
+  std::vector<Vec3> B;
+  for (int i = 2; i < 8; ++i) B.push_back(X_AB.inverse() * obj[i]);
+  const std::vector<Vec3> cA(A.begin() + 2, A.end()), cB(B.begin(), B.begin() + 4);
+  const RegistrationResult r = register_cayley(cA, cB);
+  ASSERT_TRUE(r.ok);
+  const MergedModel m = merge_local_models(A, B, {{2, 0}, {3, 1}, {4, 2}, {5, 3}}, r.X_AB);
+  ASSERT_EQ(m.points_A.size(), 8u);
+  for (size_t i = 0; i < 8; ++i) EXPECT_LT((m.points_A[i] - obj[i]).norm(), 1e-9) << i;
+  EXPECT_EQ(m.index_of_B[4], 6);
+  EXPECT_THROW(merge_local_models(A, B, {{2, 0}, {3, 0}}, r.X_AB), std::invalid_argument);
+  EXPECT_THROW(merge_local_models(A, B, {{9, 0}}, r.X_AB), std::invalid_argument);
+}
+
 TEST(Registration, SizeErrorsCompareMeasuredAndKnownLengths) {
   const auto p = object_points();
   const auto s = size_errors(p, {{0, 1}, {0, 3}}, {0.060, 0.040});

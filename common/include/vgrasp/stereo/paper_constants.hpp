@@ -3,6 +3,8 @@
 // for robots" (§4.1, §4.2.2), in the paper's units (world in centimetres,
 // image in pixels), plus converters to SI. Use the *_m() versions in code.
 
+#include <vector>
+
 #include "vgrasp/geometry/pose.hpp"
 #include "vgrasp/stereo/camera_matrix.hpp"
 
@@ -58,11 +60,6 @@ inline constexpr double kPart1Width_m = 0.0502, kPart1Height_m = 0.0199;
 inline constexpr double kPart2Width_m = 0.1026, kPart2Height_m = 0.0203;
 inline constexpr double kMatingDistances_m[3] = {0.091, 0.081, 0.071};
 
-}  // namespace vgrasp::stereo::paper
-
-#include <vector>
-
-namespace vgrasp::stereo::paper {
 
 /// Image size assumed for the paper's cameras (not printed; 640×480 frame
 /// grabber, consistent with the printed sphere pixels up to u ≈ 473).
@@ -80,8 +77,9 @@ AxesCrossing optical_axes_crossing(const Mat34& P_L, const Mat34& P_R);
 /// §4.1's calibration apparatus, simulated: a plate with a 3×3 grid of marks
 /// (spacing `grid_step_m`) in the world x–y plane, moved in `positions` steps
 /// of `plate_step_m` along world z, centred on the optical-axes crossing of
-/// H_L/H_R (metres). 99 points with the defaults.
+/// H_L/H_R moved along y to the image centre row (metres). 99 points with
+/// the defaults, all inside both 640×480 images.
 std::vector<Vec3> calibration_plate_points_m(int positions = 11, double plate_step_m = 0.010,
-                                             double grid_step_m = 0.020);
+                                             double grid_step_m = 0.015);
 
 }  // namespace vgrasp::stereo::paper
