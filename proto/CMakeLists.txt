@@ -2,7 +2,7 @@
 # pure framing codec (varint-delimited envelopes; no sockets).
 vgrasp_add_library(NAME proto
   SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/vgrasp/v1/vgrasp.proto src/codec.cpp src/convert.cpp
-  PUBLIC_DEPS protobuf::libprotobuf vgrasp::common)
+  PUBLIC_DEPS protobuf::libprotobuf vgrasp::vision)
 target_include_directories(vgrasp_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 protobuf_generate(TARGET vgrasp_proto LANGUAGE cpp
   IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}

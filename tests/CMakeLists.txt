@@ -29,3 +29,11 @@ if(NOT VGRASP_COMMON_ONLY)
   vgrasp_add_tests(GLOB ${CMAKE_CURRENT_SOURCE_DIR}/control_client/*_test.cpp
     DEPS vgrasp::control_client_lib LABELS unit TIMEOUT 120)
 endif()
+
+if(NOT VGRASP_COMMON_ONLY)
+  # Command-line tools end to end.
+  vgrasp_add_test(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/tools/calibrate_tool_test.cpp
+    DEPS vgrasp::io vgrasp::vision opencv_imgcodecs LABELS integration TIMEOUT 120)
+  target_compile_definitions(calibrate_tool_test PRIVATE VGRASP_CALIBRATE_BIN="$<TARGET_FILE:calibrate>")
+  add_dependencies(calibrate_tool_test calibrate)
+endif()

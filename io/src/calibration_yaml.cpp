@@ -34,6 +34,8 @@ cv::Mat read_mat(const cv::FileStorage& fs, const std::string& path, const char*
   return m;
 }
 
+CameraCalibrationFile read_fields(const cv::FileStorage& fs, const std::string& path);
+
 }  // namespace
 
 CameraCalibrationFile load_camera_calibration(const std::string& path) {
@@ -44,6 +46,17 @@ CameraCalibrationFile load_camera_calibration(const std::string& path) {
   } catch (const cv::Exception& e) {
     fail(path, "not valid OpenCV FileStorage YAML (" + e.msg + ")");
   }
+  if (!fs.root().isMap()) fail(path, "expected a YAML mapping of calibration fields at the top level");
+  try {
+    return read_fields(fs, path);
+  } catch (const cv::Exception& e) {
+    fail(path, "not valid OpenCV FileStorage YAML (" + e.msg + ")");
+  }
+}
+
+namespace {
+
+CameraCalibrationFile read_fields(const cv::FileStorage& fs, const std::string& path) {
   CameraCalibrationFile out;
   auto& c = out.intrinsics;
   c.width = read_int(fs, path, "image_width");
@@ -74,6 +87,8 @@ CameraCalibrationFile load_camera_calibration(const std::string& path) {
   if (!problem.empty()) fail(path, problem);
   return out;
 }
+
+}  // namespace
 
 void save_camera_calibration(const std::string& path, const vision::CameraIntrinsics& intrinsics,
                              std::optional<double> rms_px) {

@@ -101,6 +101,9 @@ TEST_F(CalibrationYaml, MalformedFieldsAreNamed) {
 
   EXPECT_THAT([&] { load_camera_calibration(write("junk.yaml", "this: [is: not")); },
               ::testing::ThrowsMessage<std::runtime_error>(HasSubstr("junk.yaml")));
+  // Found by the calibration fuzzer: a top-level sequence used to escape as cv::Exception.
+  EXPECT_THAT([&] { load_camera_calibration(write("seq.yaml", "%YAML:1.0\n- 1\n- 2\n")); },
+              ::testing::ThrowsMessage<std::runtime_error>(HasSubstr("seq.yaml")));
   EXPECT_THAT([&] { load_camera_calibration((dir_ / "absent.yaml").string()); },
               ::testing::ThrowsMessage<std::runtime_error>(HasSubstr("file not found")));
 }

@@ -11,6 +11,7 @@
 #include <opencv2/videoio.hpp>
 
 #include "vgrasp/net/session.hpp"
+#include "vgrasp/vision/renderer.hpp"
 #include "vgrasp/vision_server/synthetic_scene.hpp"
 
 namespace vgrasp::vision_server {
@@ -45,12 +46,17 @@ cv::Mat to_bgr(const cv::Mat& img) {
 
 class SyntheticSource final : public FrameSource {
  public:
-  explicit SyntheticSource(const SourceOptions& o) : pacer_(o.fps), rng_(static_cast<std::mt19937::result_type>(o.seed)), fps_(o.fps) {}
+  explicit SyntheticSource(const SourceOptions& o) : pacer_(o.fps), seed_(o.seed), fps_(o.fps) {
+    options_.noise_sigma = 2.0;
+    options_.blur_sigma_px = 0.5;
+  }
   std::optional<Frame> next() override {
     pacer_.wait();
-    const double t = frame_index_++ / (fps_ > 0 ? fps_ : 30.0);
+    const double t = static_cast<double>(frame_index_) / (fps_ > 0 ? fps_ : 30.0);
+    scene_.X_CO = synthetic_trajectory_X_CO(t);
+    options_.seed = seed_ * 1000003 + frame_index_++;
     Frame f;
-    render_synthetic(scene_, camera_, synthetic_trajectory_X_CO(t), rng_, f.bgr);
+    f.bgr = vision::render_marker_scene(camera_, scene_, options_, workspace_).image;
     f.capture_time_ns = net::wall_time_ns();  // the image exists from now on
     return f;
   }
@@ -59,11 +65,13 @@ class SyntheticSource final : public FrameSource {
 
  private:
   Pacer pacer_;
-  std::mt19937 rng_;
+  std::uint64_t seed_;
   double fps_;
   std::uint64_t frame_index_ = 0;
-  SyntheticScene scene_;
   vision::CameraIntrinsics camera_ = vision::default_synthetic_camera();
+  vision::MarkerScene scene_;
+  vision::RenderOptions options_;
+  vision::RenderWorkspace workspace_;
 };
 
 class VideoSource final : public FrameSource {

@@ -52,6 +52,12 @@ int main(int argc, char** argv) {
   app.add_option("--pick", pick, "pick the target colour at pixel U,V of the first frame");
   app.add_option("--marker-side", o.marker_side_m, "marker side length, metres")->capture_default_str();
   app.add_option("--max-frames", o.max_frames, "stop after N frames (0 = never)");
+  std::string pipeline = "fast";
+  app.add_option("--pipeline", pipeline, "fast (default: sub-pixel detector with tracking) | thesis (plain OpenCV, §6.1)")
+      ->check(CLI::IsMember({"fast", "thesis"}))
+      ->capture_default_str();
+  bool no_adapt = false;
+  app.add_flag("--no-adapt", no_adapt, "after a pick, do not follow slow illumination changes");
   app.add_option("--name", o.name, "name sent in Hello")->capture_default_str();
   app.add_option("--heartbeat-ms", heartbeat_ms, "heartbeat period, ms")->capture_default_str();
   app.add_option("--max-message-bytes", max_message_bytes, "largest accepted message")->capture_default_str();
@@ -63,6 +69,8 @@ int main(int argc, char** argv) {
     log::setup_logging("vision_server", log_level, log_file);
     if (!hsv.empty()) o.initial_range = parse_hsv(hsv);
     if (!pick.empty()) o.pick_first_frame = parse_uv(pick);
+    o.thesis_pipeline = pipeline == "thesis";
+    o.adapt_to_lighting = !no_adapt;
     o.server.session.heartbeat_period = std::chrono::milliseconds(heartbeat_ms);
     o.server.session.max_message_bytes = max_message_bytes;
     net::asio::io_context io;

@@ -108,19 +108,30 @@ void VisionServer::handle_set_target(const net::Session::Ptr& s, const v1::SetTa
       frame = latest_frame_;
     }
     if (frame.empty()) return error(v1::NOT_AVAILABLE, "no frame captured yet to pick from");
-    PickOffsets off = options_.pick_offsets;
-    if (t.pick().patch_radius_px()) off.patch_radius_px = static_cast<int>(t.pick().patch_radius_px());
-    if (t.pick().hue_offset()) off.hue = static_cast<int>(t.pick().hue_offset());
-    if (t.pick().sat_offset()) off.sat = static_cast<int>(t.pick().sat_offset());
-    if (t.pick().val_offset()) off.val = static_cast<int>(t.pick().val_offset());
-    std::string why;
-    auto picked = pick_hsv_range(frame, t.pick().pixel().u_px(), t.pick().pixel().v_px(), off, why);
-    if (!picked) return error(v1::INVALID_ARGUMENT, why);
-    range = *picked;
+    vision::PickOptions opt = options_.pick_options;
+    if (t.pick().patch_radius_px()) opt.patch_radius_px = static_cast<int>(t.pick().patch_radius_px());
+    if (t.pick().hue_offset()) opt.hue_margin = static_cast<int>(t.pick().hue_offset());
+    if (t.pick().sat_offset()) opt.sat_margin = static_cast<int>(t.pick().sat_offset());
+    if (t.pick().val_offset()) opt.val_margin = static_cast<int>(t.pick().val_offset());
+    const double u = t.pick().pixel().u_px(), v = t.pick().pixel().v_px();
+    if (u < 0 || v < 0 || u > frame.cols - 1 || v > frame.rows - 1)
+      return error(v1::INVALID_ARGUMENT, fmt::format("pick pixel ({}, {}) is outside the {}x{} image", u, v,
+                                                     frame.cols, frame.rows));
+    vision::PickResult pick;
+    try {
+      pick = vision::hsv_range_from_pick(frame, static_cast<int>(std::lround(u)), static_cast<int>(std::lround(v)), opt);
+    } catch (const std::invalid_argument& e) {
+      return error(v1::INVALID_ARGUMENT, e.what());
+    }
+    range = pick.range;
+    std::lock_guard lock(mutex_);
+    new_pick_ = pick;
   }
   {
     std::lock_guard lock(mutex_);
     range_ = range;
+    ++range_revision_;
+    if (t.has_hsv()) new_pick_.reset();
   }
   const std::string detail = fmt::format("target range hue {}..{} sat {}..{} val {}..{}", range.hue_min, range.hue_max,
                                          range.sat_min, range.sat_max, range.val_min, range.val_max);
@@ -132,8 +143,14 @@ void VisionServer::handle_set_target(const net::Session::Ptr& s, const v1::SetTa
 
 void VisionServer::pipeline_loop() {
   std::uint64_t seq = 0;
-  vision::NaivePipelineParams params;
-  params.marker_side_m = options_.marker_side_m;
+  vision::NaivePipelineParams naive;
+  naive.marker_side_m = options_.marker_side_m;
+  vision::MarkerDetectorConfig config = options_.detector;
+  config.marker_side_m = options_.marker_side_m;
+  vision::MarkerWorkspace workspace;
+  vision::MarkerDetection d;
+  std::optional<vision::AdaptState> adapt;
+  std::uint64_t seen_revision = 0;
   log::CountedWarnings warnings;
   auto alive = alive_;
   while (!stopping_) {
@@ -149,7 +166,15 @@ void VisionServer::pipeline_loop() {
     {
       std::lock_guard lock(mutex_);
       latest_frame_ = frame->bgr;
-      params.range = range_;
+      if (range_revision_ != seen_revision) {  // a SetTarget arrived
+        seen_revision = range_revision_;
+        config.hsv = range_;
+        adapt.reset();
+        if (new_pick_ && options_.adapt_to_lighting) adapt = vision::make_adapt_state(*new_pick_);
+        new_pick_.reset();
+      } else if (seq == 0) {
+        config.hsv = range_;
+      }
       if (frame->bgr.cols != camera_.width || frame->bgr.rows != camera_.height) {
         const bool same_aspect = static_cast<long>(frame->bgr.cols) * camera_.height ==
                                  static_cast<long>(frame->bgr.rows) * camera_.width;
@@ -158,6 +183,7 @@ void VisionServer::pipeline_loop() {
                     frame->bgr.cols, frame->bgr.rows, camera_.width, camera_.height);
           camera_ = camera_.scaled_to(frame->bgr.cols, frame->bgr.rows);
           ++camera_revision_;
+          workspace.reset_tracking();
           v1::Envelope info;
           proto::to_proto(camera_, camera_revision_, *info.mutable_camera_info());
           server_.post_broadcast(info);
@@ -174,20 +200,35 @@ void VisionServer::pipeline_loop() {
     }
     ++seq;
     if (seq == 1 && options_.pick_first_frame) {
-      std::string why;
-      auto picked = pick_hsv_range(frame->bgr, options_.pick_first_frame->first, options_.pick_first_frame->second,
-                                   options_.pick_offsets, why);
-      if (picked) {
-        params.range = *picked;
+      const auto [u, v] = *options_.pick_first_frame;
+      try {
+        const auto pick = vision::hsv_range_from_pick(frame->bgr, static_cast<int>(std::lround(u)),
+                                                      static_cast<int>(std::lround(v)), options_.pick_options);
+        config.hsv = pick.range;
+        if (options_.adapt_to_lighting) adapt = vision::make_adapt_state(pick);
         std::lock_guard lock(mutex_);
-        range_ = *picked;
-        log::info("--pick: target range hue {}..{} sat {}..{} val {}..{}", picked->hue_min, picked->hue_max,
-                  picked->sat_min, picked->sat_max, picked->val_min, picked->val_max);
-      } else {
-        log::warn("--pick: {}; keeping the initial range", why);
+        range_ = pick.range;
+        log::info("--pick {},{}: target range hue {}..{} sat {}..{} val {}..{}", u, v, pick.range.hue_min,
+                  pick.range.hue_max, pick.range.sat_min, pick.range.sat_max, pick.range.val_min, pick.range.val_max);
+      } catch (const std::invalid_argument& e) {
+        log::warn("--pick: {}; keeping the initial range", e.what());
       }
     }
-    const vision::MarkerDetection d = vision::detect_marker_naive(frame->bgr, camera, params);
+    if (options_.thesis_pipeline) {
+      naive.range = config.hsv;
+      d = vision::detect_marker_naive(frame->bgr, camera, naive);
+    } else {
+      vision::detect_marker(frame->bgr, camera, config, workspace, d);
+    }
+    if (adapt && d.found && !adapt->gave_up) {
+      if (vision::adapt_hsv_range(frame->bgr, d.corners_px, options_.adapt_options, *adapt)) {
+        config.hsv = adapt->range;
+      } else {
+        log::warn("illumination adaptation gave up: {}; keeping range hue {}..{} sat {}..{} val {}..{}",
+                  adapt->reason, config.hsv.hue_min, config.hsv.hue_max, config.hsv.sat_min, config.hsv.sat_max,
+                  config.hsv.val_min, config.hsv.val_max);
+      }
+    }
     v1::Envelope e;
     auto* obs = e.mutable_marker_observation();
     proto::to_proto(d, options_.marker_side_m, *obs);

@@ -13,9 +13,10 @@
 #include <thread>
 
 #include "vgrasp/net/server.hpp"
+#include "vgrasp/vision/marker_detector.hpp"
 #include "vgrasp/vision/naive_pipeline.hpp"
+#include "vgrasp/vision/target_selection.hpp"
 #include "vgrasp/vision_server/frame_source.hpp"
-#include "vgrasp/vision_server/target_pick.hpp"
 
 namespace vgrasp::vision_server {
 
@@ -31,7 +32,11 @@ struct VisionServerOptions {
   vision::HsvRange initial_range = vision::default_red_range();
   double marker_side_m = 0.10;
   std::optional<std::pair<double, double>> pick_first_frame;  ///< --pick U,V
-  PickOffsets pick_offsets;
+  vision::PickOptions pick_options;
+  bool adapt_to_lighting = true;         ///< after a pick, follow slow illumination changes
+  vision::AdaptOptions adapt_options;
+  bool thesis_pipeline = false;          ///< --pipeline thesis: the plain OpenCV §6.1 pipeline
+  vision::MarkerDetectorConfig detector; ///< hsv and marker side are taken from the fields above
   std::uint64_t max_frames = 0;          ///< 0 = until the source ends or stop()
 };
 
@@ -76,6 +81,8 @@ class VisionServer {
   std::atomic<bool> stopping_{false};
   mutable std::mutex mutex_;  // guards range_, latest_frame_, camera_ (pipeline ↔ io thread)
   vision::HsvRange range_;
+  std::optional<vision::PickResult> new_pick_;  // handed from a SetTarget pick to the pipeline
+  std::uint64_t range_revision_ = 0;
   cv::Mat latest_frame_;
   VisionServerStats stats_;
   std::shared_ptr<bool> alive_ = std::make_shared<bool>(true);
