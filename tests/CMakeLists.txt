@@ -10,7 +10,9 @@ endif()
 if(NOT VGRASP_COMMON_ONLY)
   # Loopback integration tests: real servers on ephemeral ports, real clients.
   vgrasp_add_tests(GLOB ${CMAKE_CURRENT_SOURCE_DIR}/net/*_test.cpp
-    DEPS vgrasp::vision_server_lib vgrasp::control_client_lib vgrasp::inspect_lib LABELS integration TIMEOUT 120 SERIAL)
+    DEPS vgrasp::vision_server_lib vgrasp::inspect_lib LABELS integration TIMEOUT 120 SERIAL)
+  vgrasp_add_tests(GLOB ${CMAKE_CURRENT_SOURCE_DIR}/control_client_net/*_test.cpp
+    DEPS vgrasp::vision_server_lib vgrasp::control_client_lib LABELS integration TIMEOUT 120 SERIAL)
 endif()
 
 if(NOT VGRASP_COMMON_ONLY AND EXISTS /usr/bin/python3)

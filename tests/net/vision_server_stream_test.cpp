@@ -6,6 +6,7 @@
 #include "../support/raw_client.hpp"
 #include "../support/server_fixture.hpp"
 #include "vgrasp/proto/convert.hpp"
+#include "vgrasp/vision_server/synthetic_scene.hpp"
 
 namespace vgrasp::testing {
 namespace {
@@ -37,6 +38,33 @@ TEST(VisionServerStream, HandshakeThenCameraInfoThenObservationsInOrder) {
     found += obs.status() == v1::FOUND;
   }
   EXPECT_GE(found, 36) << "the synthetic marker is always in view";
+}
+
+TEST(VisionServerStream, PublishedPosesMatchTheSyntheticGroundTruth) {
+  // Frame n of the synthetic source shows the marker at synthetic_trajectory_X_CO(n / fps),
+  // so every published pose can be checked against the truth it was rendered from.
+  constexpr double kFps = 60;
+  LiveServer server(LiveServer::defaults(kFps));
+  RawClient c(server.port());
+  c.send_hello();
+  int checked = 0;
+  double worst_rel = 0, worst_deg = 0;
+  for (int i = 0; i < 40; ++i) {
+    auto e = c.next_of(Case::kMarkerObservation);
+    ASSERT_TRUE(e);
+    const auto& obs = e->marker_observation();
+    if (obs.status() != v1::FOUND) continue;
+    const Pose X_truth = vision_server::synthetic_trajectory_X_CO(static_cast<double>(obs.frame_sequence() - 1) / kFps);
+    const Pose X_CO = proto::from_proto(obs.x_co());
+    const double rel = (X_CO.translation() - X_truth.translation()).norm() / X_truth.translation().norm();
+    const double deg = rotation_angle_between(X_CO, X_truth) * 180 / M_PI;
+    worst_rel = std::max(worst_rel, rel);
+    worst_deg = std::max(worst_deg, deg);
+    ++checked;
+  }
+  EXPECT_GE(checked, 36);
+  EXPECT_LT(worst_rel, 0.005) << "translation error relative to distance";
+  EXPECT_LT(worst_deg, 1.0);
 }
 
 TEST(VisionServerStream, EightClientsAllReceiveTheStream) {
