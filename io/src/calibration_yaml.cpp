@@ -23,6 +23,17 @@ int read_int(const cv::FileStorage& fs, const std::string& path, const char* key
 cv::Mat read_mat(const cv::FileStorage& fs, const std::string& path, const char* key) {
   const cv::FileNode n = fs[key];
   if (n.empty()) fail(path, std::string(key) + ": missing (expected an opencv-matrix)");
+  // Check the declared shape before OpenCV allocates rows x cols (found by the fuzzer:
+  // a corrupted "cols" made it try to allocate tens of GiB).
+  if (!n.isMap() || !n["rows"].isInt() || !n["cols"].isInt() || !n["data"].isSeq())
+    fail(path, std::string(key) + ": expected an opencv-matrix with integer rows and cols and a data list");
+  const int rows = static_cast<int>(n["rows"]), cols = static_cast<int>(n["cols"]);
+  if (rows < 1 || cols < 1 || rows > 16 || cols > 16)
+    fail(path, std::string(key) + ": expected 1..16 rows and cols, got " + std::to_string(rows) + "x" +
+                   std::to_string(cols));
+  if (n["data"].size() != static_cast<std::size_t>(rows * cols))
+    fail(path, std::string(key) + ": data has " + std::to_string(n["data"].size()) + " values, expected rows*cols = " +
+                   std::to_string(rows * cols));
   cv::Mat m;
   try {
     n >> m;

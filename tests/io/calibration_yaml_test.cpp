@@ -101,6 +101,9 @@ TEST_F(CalibrationYaml, MalformedFieldsAreNamed) {
 
   EXPECT_THAT([&] { load_camera_calibration(write("junk.yaml", "this: [is: not")); },
               ::testing::ThrowsMessage<std::runtime_error>(HasSubstr("junk.yaml")));
+  // Found by the calibration fuzzer: a huge declared shape used to be allocated before checking.
+  EXPECT_THAT([&] { load_camera_calibration(write("huge.yaml", replace(kOpenCvSample, "cols: 3", "cols: 300000000"))); },
+              ::testing::ThrowsMessage<std::runtime_error>(HasSubstr("camera_matrix: expected 1..16 rows and cols")));
   // Found by the calibration fuzzer: a top-level sequence used to escape as cv::Exception.
   EXPECT_THAT([&] { load_camera_calibration(write("seq.yaml", "%YAML:1.0\n- 1\n- 2\n")); },
               ::testing::ThrowsMessage<std::runtime_error>(HasSubstr("seq.yaml")));
