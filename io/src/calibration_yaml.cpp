@@ -56,6 +56,11 @@ CameraCalibrationFile load_camera_calibration(const std::string& path) {
     if (!fs.open(path, cv::FileStorage::READ)) fail(path, "cannot be opened as OpenCV FileStorage YAML");
   } catch (const cv::Exception& e) {
     fail(path, "not valid OpenCV FileStorage YAML (" + e.msg + ")");
+  } catch (const std::runtime_error&) {
+    throw;  // ours, from fail()
+  } catch (const std::exception& e) {
+    // OpenCV 4.6's parser can also throw std::length_error on corrupted directives (fuzzer finding).
+    fail(path, std::string("not valid OpenCV FileStorage YAML (") + e.what() + ")");
   }
   if (!fs.root().isMap()) fail(path, "expected a YAML mapping of calibration fields at the top level");
   try {
