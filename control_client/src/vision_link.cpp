@@ -4,6 +4,14 @@
 
 namespace vgrasp::control_client {
 
+namespace {
+v1::Hello client_hello(const VisionLinkOptions& o) {
+  v1::Hello h = net::make_hello(v1::ROLE_CONTROL_CLIENT, o.name);
+  h.set_auth_token(o.auth_token);
+  return h;
+}
+}  // namespace
+
 const char* to_string(TargetState s) {
   switch (s) {
     case TargetState::kWaiting: return "WAITING";
@@ -17,7 +25,7 @@ VisionLink::VisionLink(asio::io_context& io, VisionLinkOptions options, Handlers
     : io_(io),
       options_(std::move(options)),
       handlers_(std::move(handlers)),
-      client_(io, options_.client, net::make_hello(v1::ROLE_CONTROL_CLIENT, options_.name),
+      client_(io, options_.client, client_hello(options_),
               net::ReconnectingClient::Handlers{
                   [this](const net::Session::Ptr&) {
                     ++stats_.connections;

@@ -16,6 +16,7 @@
 #include "vgrasp/inspect/player.hpp"
 #include "vgrasp/inspect/recording.hpp"
 #include "vgrasp/io/log.hpp"
+#include "vgrasp/io/token_file.hpp"
 #include "vgrasp/net/client.hpp"
 #include "vgrasp/proto/convert.hpp"
 
@@ -26,6 +27,7 @@ namespace {
 
 struct Common {
   std::string server = "127.0.0.1:7450";
+  std::string auth_token;
   std::string log_level = "warn";
   double duration_s = 0;
   std::uint64_t count = 0;
@@ -54,8 +56,10 @@ int run_client(const Common& c, v1::Role role, const std::string& name,
     client->stop();
     io.stop();
   };
+  v1::Hello hello = net::make_hello(role, name);
+  hello.set_auth_token(c.auth_token);
   client = std::make_unique<net::ReconnectingClient>(
-      io, o, net::make_hello(role, name),
+      io, o, hello,
       net::ReconnectingClient::Handlers{
           [&](const net::Session::Ptr& s) {
             if (on_connected) on_connected(s);
@@ -117,6 +121,8 @@ int main(int argc, char** argv) {
   Common c;
   app.add_option("--server", c.server, "server HOST:PORT")->capture_default_str();
   app.add_option("--log-level", c.log_level, "trace|debug|info|warn|error|off")->capture_default_str();
+  std::string token_file;
+  app.add_option("--auth-token-file", token_file, "shared token for a server that requires one (file, chmod 600)");
 
   auto* echo = app.add_subcommand("echo", "print each message as one line of JSON");
   std::vector<std::string> types;
@@ -156,6 +162,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   try {
     log::setup_logging("inspect", c.log_level);
+    if (!token_file.empty()) c.auth_token = io::load_token_file(token_file);
     if (echo->parsed()) {
       google::protobuf::util::JsonPrintOptions jo;
       jo.preserve_proto_field_names = true;

@@ -25,6 +25,20 @@ v1::Hello make_hello(v1::Role role, std::string name) {
   return h;
 }
 
+namespace {
+// Constant-time comparison, so the time taken does not reveal how much of a token matched.
+bool tokens_equal(const std::string& a, const std::string& b) {
+  unsigned char diff = static_cast<unsigned char>(a.size() != b.size());
+  const std::size_t n = std::max(a.size(), b.size());
+  for (std::size_t i = 0; i < n; ++i) {
+    const unsigned char x = i < a.size() ? static_cast<unsigned char>(a[i]) : 0;
+    const unsigned char y = i < b.size() ? static_cast<unsigned char>(b[i]) : 0;
+    diff |= static_cast<unsigned char>(x ^ y);
+  }
+  return diff == 0;
+}
+}  // namespace
+
 Session::Ptr Session::create(tcp::socket socket, v1::Hello local_hello, SessionOptions options, Handlers handlers) {
   return Ptr(new Session(std::move(socket), std::move(local_hello), options, std::move(handlers)));
 }
@@ -166,6 +180,12 @@ void Session::handle_frame(const std::string& body) {
            "protocol version mismatch: peer speaks " + std::to_string(peer_hello_.protocol_major()) + "." +
                std::to_string(peer_hello_.protocol_minor()) + ", this side speaks " +
                std::to_string(proto::kProtocolMajor) + "." + std::to_string(proto::kProtocolMinor));
+      return;
+    }
+    if (!options_.required_token.empty() && !tokens_equal(peer_hello_.auth_token(), options_.required_token)) {
+      fail(v1::UNAUTHENTICATED, peer_hello_.auth_token().empty()
+                                    ? "authentication required: Hello carries no auth_token"
+                                    : "authentication failed: wrong auth_token");
       return;
     }
     ready_ = true;

@@ -29,10 +29,11 @@ class RawClient {
 
   void send_bytes(const std::string& bytes) { net::asio::write(socket_, net::asio::buffer(bytes)); }
   void send(const v1::Envelope& e) { send_bytes(proto::encode_delimited(e)); }
-  void send_hello(std::uint32_t major = proto::kProtocolMajor) {
+  void send_hello(std::uint32_t major = proto::kProtocolMajor, const std::string& token = {}) {
     v1::Envelope e;
     *e.mutable_hello() = net::make_hello(v1::ROLE_INSPECTOR, "raw test client");
     e.mutable_hello()->set_protocol_major(major);
+    e.mutable_hello()->set_auth_token(token);
     send(e);
   }
 

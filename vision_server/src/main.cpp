@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 
 #include "vgrasp/io/log.hpp"
+#include "vgrasp/io/token_file.hpp"
 #include "vgrasp/vision_server/vision_server.hpp"
 
 using namespace vgrasp;
@@ -61,6 +62,9 @@ int main(int argc, char** argv) {
   app.add_option("--name", o.name, "name sent in Hello")->capture_default_str();
   app.add_option("--heartbeat-ms", heartbeat_ms, "heartbeat period, ms")->capture_default_str();
   app.add_option("--max-message-bytes", max_message_bytes, "largest accepted message")->capture_default_str();
+  std::string token_file;
+  app.add_option("--auth-token-file", token_file,
+                 "require this shared token (file, first line, chmod 600) in every client's Hello");
   app.add_option("--log-level", log_level, "trace|debug|info|warn|error|off")->capture_default_str();
   app.add_option("--log-file", log_file, "also log to this file");
   CLI11_PARSE(app, argc, argv);
@@ -70,6 +74,11 @@ int main(int argc, char** argv) {
     if (!hsv.empty()) o.initial_range = parse_hsv(hsv);
     if (!pick.empty()) o.pick_first_frame = parse_uv(pick);
     o.thesis_pipeline = pipeline == "thesis";
+    if (!token_file.empty()) o.server.session.required_token = io::load_token_file(token_file);
+    if (o.server.session.required_token.empty() && o.server.bind_address != "127.0.0.1" &&
+        o.server.bind_address != "::1")
+      log::warn("listening on {} without --auth-token-file: anyone on the network can read the stream and send "
+                "commands", o.server.bind_address);
     o.adapt_to_lighting = !no_adapt;
     o.server.session.heartbeat_period = std::chrono::milliseconds(heartbeat_ms);
     o.server.session.max_message_bytes = max_message_bytes;

@@ -24,6 +24,7 @@ struct VisionLinkOptions {
   net::ClientOptions client;
   std::chrono::milliseconds watchdog{500};
   std::string name = "control_client";
+  std::string auth_token;  ///< sent in Hello when the server requires one
 };
 
 struct VisionLinkStats {

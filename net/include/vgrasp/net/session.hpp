@@ -29,6 +29,9 @@ struct SessionOptions {
   std::chrono::milliseconds silence_timeout{0};           ///< 0 = off; else close when nothing arrives this long
   std::chrono::milliseconds flush_timeout{1000};          ///< after a fatal Error, close within this
   int socket_send_buffer_bytes = 0;                       ///< SO_SNDBUF; 0 = the OS default
+  /// When not empty, the peer's Hello must carry this auth_token (compared in
+  /// constant time); otherwise it gets Error UNAUTHENTICATED and is dropped.
+  std::string required_token;
 };
 
 struct SessionStats {
