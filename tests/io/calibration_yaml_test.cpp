@@ -3,6 +3,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include "../support/temp_dir.hpp"
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -11,13 +13,8 @@ namespace {
 
 using ::testing::HasSubstr;
 
-class CalibrationYaml : public ::testing::Test {
+class CalibrationYaml : public vgrasp::testing::TempDirTest {
  protected:
-  std::filesystem::path dir_ = std::filesystem::temp_directory_path() /
-                               ("vgrasp_calib_" + std::to_string(::getpid()) + "_" +
-                                ::testing::UnitTest::GetInstance()->current_test_info()->name());
-  void SetUp() override { std::filesystem::create_directories(dir_); }
-  void TearDown() override { std::filesystem::remove_all(dir_); }
   std::string write(const std::string& name, const std::string& text) {
     const auto p = dir_ / name;
     std::ofstream(p) << text;

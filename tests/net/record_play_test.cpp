@@ -7,6 +7,7 @@
 
 #include "../support/raw_client.hpp"
 #include "../support/server_fixture.hpp"
+#include "../support/temp_dir.hpp"
 #include "vgrasp/inspect/player.hpp"
 #include "vgrasp/inspect/recording.hpp"
 
@@ -32,14 +33,7 @@ void record(std::uint16_t port, const std::filesystem::path& file, int n) {
   }
 }
 
-class RecordPlay : public ::testing::Test {
- protected:
-  std::filesystem::path dir_ = std::filesystem::temp_directory_path() /
-                               ("vgrasp_rec_" + std::to_string(::getpid()) + "_" +
-                                ::testing::UnitTest::GetInstance()->current_test_info()->name());
-  void SetUp() override { std::filesystem::create_directories(dir_); }
-  void TearDown() override { std::filesystem::remove_all(dir_); }
-};
+using RecordPlay = TempDirTest;
 
 TEST_F(RecordPlay, ReplayingARecordingReproducesItByteForByte) {
   const auto first = dir_ / "first.bin", second = dir_ / "second.bin";

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
+#include "../support/temp_dir.hpp"
 #include "vgrasp/io/calibration_yaml.hpp"
 #include "vgrasp/vision/renderer.hpp"
 
@@ -16,12 +17,12 @@ namespace {
 
 namespace fs = std::filesystem;
 
-class CalibrateTool : public ::testing::Test {
+class CalibrateTool : public testing::TempDirTest {
  protected:
-  fs::path dir_ = fs::temp_directory_path() / ("vgrasp_calibrate_" + std::to_string(::getpid()) + "_" +
-                                               ::testing::UnitTest::GetInstance()->current_test_info()->name());
-  void SetUp() override { fs::create_directories(dir_ / "images"); }
-  void TearDown() override { fs::remove_all(dir_); }
+  void SetUp() override {
+    TempDirTest::SetUp();
+    fs::create_directories(dir_ / "images");
+  }
 
   void write_views(const vision::CameraIntrinsics& cam, int n) {
     vision::RenderWorkspace ws;
