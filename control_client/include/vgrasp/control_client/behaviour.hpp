@@ -1,0 +1,153 @@
+#pragma once
+// The reach-and-grasp behaviour of thesis Sec. 6.2 as a pure state machine: ticked with
+// the robot's state and fed the vision server's marker observations; no sockets, no threads.
+//   WAIT_TARGET -> TRACK (gaze, ch. 5) -> APPROACH (single steps along arcs, re-observing
+//   after each one, Eqs. 3.7-3.8 with r_c from X_BO) -> REACH (pre-grasp, grasp) -> CLOSE
+//   -> LIFT -> DONE;  UNREACHABLE when standing at the stand point (or after walking.max_steps)
+//   the arm IK still finds no grasp;  SEARCH when the target is lost (no observation for
+//   behaviour.freshness_s): the current step finishes, the robot holds and sweeps the neck
+//   (pan over +-search.pan_amplitude, tilt at three levels; also while waiting), and resumes
+//   where it was when the marker is seen again;  LOST after search.timeout_s, except when lost
+//   within two steps of the stand point with no grasp by the last estimate: UNREACHABLE;
+//   FAILED when an arm/gripper motion does not complete or the grasp cannot be verified.
+// Frames: X_CO from the vision server, X_BC = camera_in_pelvis(q_neck), X_BO = X_BC X_CO,
+// X_WB from the robot (odometry), used to predict X_CO between observations for the gaze.
+// The gripper is closed only when decide_grasp verified the grasp AND the measured arm's
+// FK is at the grasp point (grasp.position_tol_m).
+// Continuous mode (beyond the thesis): no stop/settle between steps; at every step boundary
+// the next steps are replanned from the newest observation (the walking generators restart
+// from rest on reset(), so a plan is never changed mid-step). Every state change and every
+// command goes to log::info and, as one JSON line, to the RunLog (neck commands at 10 Hz).
+
+#include <cstdint>
+#include <optional>
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "vgrasp/control/arm_ik.hpp"
+#include "vgrasp/control/robot_description.hpp"
+#include "vgrasp/control_client/client_config.hpp"
+#include "vgrasp/control_client/robot_interface.hpp"
+
+namespace vgrasp::control_client {
+
+enum class BehaviourState { kWaitTarget, kTrack, kApproach, kSearch, kReach, kClose, kLift, kDone, kUnreachable, kLost, kFailed };
+const char* to_string(BehaviourState s);
+/// DONE, UNREACHABLE, LOST, FAILED: the behaviour has ended (tick() only holds).
+bool is_final(BehaviourState s);
+
+/// One valid FOUND observation of the marker.
+struct Observation {
+  double t_s = 0.0;              ///< on the robot clock (RobotState::t_s) when it was received
+  Pose X_CO = Pose::Identity();  ///< marker in the camera optical frame
+  std::uint64_t sequence = 0;
+};
+
+/// JSON-lines sink: one object per line, {"t": ..., "type": "state"|"command"|"decision", ...}.
+class RunLog {
+ public:
+  explicit RunLog(std::ostream* out = nullptr) : out_(out) {}
+  void write(const nlohmann::json& line);
+  std::uint64_t lines() const { return lines_; }
+
+ private:
+  std::ostream* out_;
+  std::uint64_t lines_ = 0;
+};
+
+/// Samples for plots and tests (one per tick).
+/// Samples for plots and tests (capacity reserved for 10 min at 100 Hz, so the tick does
+/// not allocate before that).
+struct BehaviourTrace {
+  std::vector<double> t_s;          ///< every tick
+  std::vector<Vec2> p_W_pelvis;     ///< every tick
+  std::vector<double> gaze_t_s;     ///< ticks with a gaze or search command
+  std::vector<Vec2> image_error;    ///< predicted s (normalised) used by the gaze (0 while searching)
+  std::vector<Vec2> qd_neck;        ///< commanded neck velocity
+  std::vector<StepCommand> steps;   ///< every step commanded (first of each command)
+};
+
+class Behaviour {
+ public:
+  /// `robot` must outlive the behaviour. Throws std::runtime_error when `config` is invalid.
+  Behaviour(const control::RobotDescription& description, const ClientConfig& config, RobotInterface& robot,
+            RunLog* run_log = nullptr);
+
+  void on_observation(const Observation& obs);
+  /// One control tick at robot time `t_s` (monotone): reads the robot, decides, commands.
+  void tick(double t_s);
+
+  BehaviourState state() const { return state_; }
+  bool finished() const { return is_final(state_); }
+  const std::string& reason() const { return reason_; }     ///< why the last state change
+  int steps_commanded() const { return steps_commanded_; }
+  bool gripper_closed_commanded() const { return closed_commanded_; }
+  const std::optional<control::GraspDecision>& last_decision() const { return decision_; }
+  /// Latest estimate of the marker in the world frame (odometry W), when seen.
+  const std::optional<Pose>& X_WO_estimate() const { return X_WO_; }
+  BehaviourTrace& trace() { return trace_; }
+
+ private:
+  struct StepPlan {
+    bool arrived = false;
+    bool behind = false;
+    StepCommand step;
+    Vec2 p_goal = Vec2::Zero();
+    double heading_error_rad = 0.0;
+  };
+  void set_state(BehaviourState s, const std::string& why);
+  void command_steps(const std::vector<StepCommand>& steps, const std::string& why);
+  void gaze_tick(const RobotState& rs, double dt);
+  void search_tick(const RobotState& rs, double dt);
+  void approach_tick(const RobotState& rs);
+  void reach_tick(const RobotState& rs);
+  StepPlan plan_step(const Pose& X_BO) const;
+  Pose face_pose(const Pose& X_BO) const;
+  bool arm_at(const RobotState& rs, const Vec6d& q) const;
+  nlohmann::json base(const char* type) const;
+  nlohmann::json merged(const char* type, const nlohmann::json& extra) const;
+
+  const control::RobotDescription& desc_;
+  ClientConfig cfg_;
+  RobotInterface& robot_;
+  RunLog* log_;
+
+  BehaviourState state_ = BehaviourState::kWaitTarget;
+  BehaviourState resume_state_ = BehaviourState::kTrack;
+  std::string reason_;
+  double t_ = 0.0, t_prev_ = -1.0, state_since_ = 0.0;
+  double last_obs_t_ = -1e9;
+  std::uint64_t obs_count_ = 0;
+  std::optional<Pose> X_WO_;          ///< from the newest observation
+  Pose X_BO_last_ = Pose::Identity(); ///< newest observation in the pelvis frame at capture
+
+  // Approach bookkeeping.
+  double standing_since_ = -1.0;
+  std::uint64_t steps_done_seen_ = 0;
+  std::vector<Pose> averaging_;       ///< X_BO of observations while settled (reserved)
+  int steps_commanded_ = 0;
+  bool boundary_planned_ = false;
+  bool stop_requested_ = false;
+
+  // Grasp.
+  std::optional<control::GraspDecision> decision_;
+  int reach_phase_ = 0;               ///< 0 pre-grasp, 1 grasp
+  Vec6d q_lift_ = Vec6d::Zero();
+  bool lift_ok_ = false;
+  bool closed_commanded_ = false;
+  double gripper_prev_ = 0.0, gripper_still_since_ = 0.0;
+
+  // Search.
+  double search_dir_ = 1.0;
+  int search_level_ = 0;
+
+  double last_neck_log_t_ = -1e9;
+  Pose prev_X_WB_ = Pose::Identity();
+  bool have_prev_X_WB_ = false;
+  BehaviourTrace trace_;
+};
+
+}  // namespace vgrasp::control_client

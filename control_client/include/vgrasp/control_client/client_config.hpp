@@ -1,0 +1,85 @@
+#pragma once
+// The control client's configuration (config/control_client.yaml): gaze gains, search,
+// walking, behaviour mode, grasp tolerances, the box and the marker's place on it.
+// Every field has a default here (ClientConfig{} is usable); the file may set any subset.
+// Units: SI; angles in degrees only in keys ending _deg (converted to radians here).
+// Unknown keys and invalid values throw std::runtime_error naming the file and the key:
+//   "config/control_client.yaml: gaze.lambda_per_s: expected a number > 0, got -1".
+
+#include <string>
+
+#include "vgrasp/control/arm_ik.hpp"
+#include "vgrasp/control/gaze.hpp"
+#include "vgrasp/control/walking.hpp"
+
+namespace vgrasp::control_client {
+
+enum class WalkMode { kSingleStep, kContinuous };
+enum class GeneratorKind { kPreview, kFourier };
+const char* to_string(WalkMode m);
+const char* to_string(GeneratorKind g);
+
+struct SearchConfig {
+  double pan_amplitude_rad = control::deg2rad(60.0);  ///< sweep the neck pan over +-this
+  double pan_speed_rad_s = control::deg2rad(30.0);
+  double tilt_rad = control::deg2rad(0.0);
+  double timeout_s = 30.0;                            ///< searching longer -> outcome LOST
+};
+
+struct WalkConfig {
+  WalkMode mode = WalkMode::kSingleStep;
+  GeneratorKind generator = GeneratorKind::kPreview;
+  double max_step_m = 0.10;            ///< B: longest body step
+  double min_step_m = 0.02;            ///< shorter remaining moves are not walked
+  double min_turn_radius_m = 0.30;     ///< |r_c| is never smaller (thesis: fixed minimum)
+  double step_period_s = 0.5;          ///< T of one swing
+  double double_support_s = 0.1;       ///< tau
+  double step_height_m = 0.04;
+  double foot_lateral_m = 0.10;
+  double zmp_forward_m = 0.04;
+  int max_steps = 60;                  ///< more steps than this -> UNREACHABLE (no convergence)
+  /// The walking generator's parameters for one plan (bridges that run the generator).
+  control::WalkingParams walking_params(double com_height_m, double gravity_m_s2) const;
+};
+
+struct GraspConfig {
+  control::GraspOptions options;       ///< approach, pre-grasp distance, clearance, IK limit margin
+  double stand_x_m = 0.33;             ///< where the box centre should be in B to grasp (ahead)
+  double stand_y_m = -0.25;            ///< (right of the pelvis: the right arm grasps)
+  double arrive_tol_m = 0.04;          ///< at the stand point to within this -> stop walking
+  double arrive_tol_rad = control::deg2rad(8.0);
+  double arm_tol_rad = control::deg2rad(1.0);   ///< arm joints at target to within this
+  double position_tol_m = 0.01;        ///< FK of the measured arm at the grasp point, before closing
+  double squeeze_m = 0.01;             ///< close to (box width - squeeze)
+  double grip_tol_m = 0.004;           ///< closed = opening within box width + this
+  double lift_height_m = 0.05;
+  double phase_timeout_s = 10.0;       ///< one arm/gripper motion taking longer -> FAILED
+};
+
+struct BehaviourConfig {
+  double tick_hz = 100.0;
+  double settle_s = 0.3;               ///< standing still this long before an observation counts
+  int observations_per_decision = 3;   ///< averaged X_BO per walking decision
+  double freshness_s = 0.3;            ///< no observation for this long -> target lost
+  double centred_tol = 0.05;           ///< |s| (normalised image error) counted as centred in TRACK
+  double track_max_s = 2.0;            ///< TRACK -> APPROACH after this even if not centred (neck at a limit)
+};
+
+struct ClientConfig {
+  control::GazeParams gaze;
+  SearchConfig search;
+  WalkConfig walk;
+  GraspConfig grasp;
+  BehaviourConfig behaviour;
+  control::BoxDimensions box;
+  Vec3 p_OF_face = Vec3::Zero();       ///< centre of the marked box face in O (marker off-centre)
+  /// Throws std::runtime_error("SOURCE: KEY: ...") for the first invalid value.
+  void validate(const std::string& source = "config") const;
+};
+
+/// Loads a YAML file (subset of keys; defaults for the rest). Throws std::runtime_error
+/// naming the file and the key (unknown keys, wrong types, out-of-range values).
+ClientConfig load_client_config(const std::string& path);
+ClientConfig parse_client_config(const std::string& yaml_text, const std::string& source);
+
+}  // namespace vgrasp::control_client

@@ -1,0 +1,470 @@
+// The reach-and-grasp state machine (see behaviour.hpp).
+#include "vgrasp/control_client/behaviour.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include <fmt/format.h>
+
+#include "vgrasp/control/gaze.hpp"
+#include "vgrasp/control/kinematics.hpp"
+#include "vgrasp/control/walking.hpp"
+#include "vgrasp/io/log.hpp"
+
+namespace vgrasp::control_client {
+
+using nlohmann::json;
+
+const char* to_string(BehaviourState s) {
+  switch (s) {
+    case BehaviourState::kWaitTarget: return "WAIT_TARGET";
+    case BehaviourState::kTrack: return "TRACK";
+    case BehaviourState::kApproach: return "APPROACH";
+    case BehaviourState::kSearch: return "SEARCH";
+    case BehaviourState::kReach: return "REACH";
+    case BehaviourState::kClose: return "CLOSE";
+    case BehaviourState::kLift: return "LIFT";
+    case BehaviourState::kDone: return "DONE";
+    case BehaviourState::kUnreachable: return "UNREACHABLE";
+    case BehaviourState::kLost: return "LOST";
+    case BehaviourState::kFailed: return "FAILED";
+  }
+  return "?";
+}
+
+bool is_final(BehaviourState s) {
+  return s == BehaviourState::kDone || s == BehaviourState::kUnreachable || s == BehaviourState::kLost ||
+         s == BehaviourState::kFailed;
+}
+
+void RunLog::write(const json& line) {
+  ++lines_;
+  if (out_) *out_ << line.dump() << '\n';
+}
+
+namespace {
+json vec(const Eigen::Ref<const Eigen::VectorXd>& v) {
+  json a = json::array();
+  for (Eigen::Index i = 0; i < v.size(); ++i) a.push_back(v[i]);
+  return a;
+}
+json pose_json(const Pose& X) {
+  const Vec3 p = X.translation();
+  const Vec3 r = rotation_log(X.linear());
+  return json{{"p_m", {p.x(), p.y(), p.z()}}, {"rvec_rad", {r.x(), r.y(), r.z()}}};
+}
+double inf_norm(const Vec6d& v) { return v.cwiseAbs().maxCoeff(); }
+}  // namespace
+
+Behaviour::Behaviour(const control::RobotDescription& description, const ClientConfig& config, RobotInterface& robot,
+                     RunLog* run_log)
+    : desc_(description), cfg_(config), robot_(robot), log_(run_log) {
+  cfg_.validate("control client configuration");
+  averaging_.reserve(static_cast<std::size_t>(cfg_.behaviour.observations_per_decision));
+  constexpr std::size_t kReserve = 60000;
+  trace_.t_s.reserve(kReserve);
+  trace_.p_W_pelvis.reserve(kReserve);
+  trace_.gaze_t_s.reserve(kReserve);
+  trace_.image_error.reserve(kReserve);
+  trace_.qd_neck.reserve(kReserve);
+  const RobotState rs = robot_.read();
+  steps_done_seen_ = rs.steps_done;
+  t_ = state_since_ = rs.t_s;
+  log::info("behaviour: mode {}, generator {}, box {:.3f} x {:.3f} x {:.3f} m", to_string(cfg_.walk.mode),
+            to_string(cfg_.walk.generator), cfg_.box.width_m, cfg_.box.height_m, cfg_.box.depth_m);
+}
+
+json Behaviour::base(const char* type) const { return json{{"t", t_}, {"type", type}}; }
+
+json Behaviour::merged(const char* type, const json& extra) const {
+  json j = base(type);
+  j.update(extra);
+  return j;
+}
+
+void Behaviour::set_state(BehaviourState s, const std::string& why) {
+  if (s == state_) return;
+  log::info("behaviour: {} -> {}: {}", to_string(state_), to_string(s), why);
+  if (log_) {
+    json j = base("state");
+    j["from"] = to_string(state_);
+    j["to"] = to_string(s);
+    j["why"] = why;
+    log_->write(j);
+  }
+  state_ = s;
+  reason_ = why;
+  state_since_ = t_;
+}
+
+void Behaviour::command_steps(const std::vector<StepCommand>& steps, const std::string& why) {
+  robot_.command_steps(steps);
+  if (!steps.empty()) trace_.steps.push_back(steps[0]);
+  steps_commanded_ += 1;  // steps beyond the first are a continuation and replaced at the boundary
+  log::info("behaviour: command {} step(s): length {:.3f} m, r_c {:.3f} m ({})", steps.size(),
+            steps.empty() ? 0.0 : steps[0].length_m, steps.empty() ? 0.0 : steps[0].turn_radius_m, why);
+  if (log_) {
+    json j = base("command");
+    j["command"] = "steps";
+    json a = json::array();
+    for (const auto& s : steps)
+      a.push_back({{"length_m", s.length_m}, {"turn_radius_m", std::isfinite(s.turn_radius_m) ? json(s.turn_radius_m) : json("inf")}});
+    j["steps"] = a;
+    j["why"] = why;
+    log_->write(j);
+  }
+}
+
+void Behaviour::on_observation(const Observation& obs) {
+  const RobotState rs = robot_.read();
+  X_BO_last_ = control::object_in_pelvis(desc_, rs.q_neck[0], rs.q_neck[1], obs.X_CO);
+  X_WO_ = rs.X_WB * X_BO_last_;
+  last_obs_t_ = obs.t_s;
+  ++obs_count_;
+  // Observations while standing settled feed the walking/grasp decision (single-step mode).
+  if (state_ == BehaviourState::kApproach && rs.standing_still && standing_since_ >= 0 &&
+      obs.t_s - standing_since_ >= cfg_.behaviour.settle_s &&
+      averaging_.size() < static_cast<std::size_t>(cfg_.behaviour.observations_per_decision))
+    averaging_.push_back(X_BO_last_);
+}
+
+void Behaviour::tick(double t_s) {
+  const double dt = t_prev_ < 0 ? 1.0 / cfg_.behaviour.tick_hz : std::max(1e-6, t_s - t_prev_);
+  t_prev_ = t_ = t_s;
+  const RobotState rs = robot_.read();
+  const bool fresh = obs_count_ > 0 && t_ - last_obs_t_ <= cfg_.behaviour.freshness_s;
+
+  if (rs.standing_still) {
+    if (standing_since_ < 0) standing_since_ = t_;
+  } else {
+    standing_since_ = -1.0;
+    averaging_.clear();
+  }
+
+  switch (state_) {
+    case BehaviourState::kWaitTarget:
+      if (fresh) {
+        set_state(BehaviourState::kTrack, "marker observed");
+        break;
+      }
+      search_tick(rs, dt);  // look around while waiting (no timeout: the target may appear later)
+      break;
+    case BehaviourState::kTrack:
+    case BehaviourState::kApproach:
+      if (!fresh) {
+        resume_state_ = state_;
+        if (!rs.standing_still) robot_.stop_walking();
+        if (log_ && !rs.standing_still) log_->write(merged("command", json{{"command", "stop_walking"}}));
+        search_dir_ = X_BO_last_.translation().y() >= 0 ? 1.0 : -1.0;
+        set_state(BehaviourState::kSearch, fmt::format("no observation for {:.2f} s: stop walking (the current step finishes), hold, search",
+                                                       t_ - last_obs_t_));
+        break;
+      }
+      gaze_tick(rs, dt);
+      if (state_ == BehaviourState::kTrack) {
+        const Pose X_CO_pred = control::camera_in_pelvis(desc_, rs.q_neck[0], rs.q_neck[1]).inverse() * rs.X_WB.inverse() * *X_WO_;
+        const Vec3 p = X_CO_pred.translation();
+        const Vec2 s(p.x() / p.z(), p.y() / p.z());
+        if (s.norm() < cfg_.behaviour.centred_tol || t_ - state_since_ > cfg_.behaviour.track_max_s) {
+          set_state(BehaviourState::kApproach,
+                    s.norm() < cfg_.behaviour.centred_tol
+                        ? fmt::format("marker centred (|s| = {:.3f}); approach", s.norm())
+                        : fmt::format("marker not centred after {:.1f} s (|s| = {:.3f}, neck at a limit?); approach anyway",
+                                      cfg_.behaviour.track_max_s, s.norm()));
+          averaging_.clear();
+        }
+      } else {
+        approach_tick(rs);
+      }
+      break;
+    case BehaviourState::kSearch:
+      if (fresh) {
+        averaging_.clear();
+        set_state(resume_state_, "marker found again; resume");
+        break;
+      }
+      if (t_ - state_since_ > cfg_.search.timeout_s) {
+        // Lost at the stand point (the camera cannot see a box that is too high or too low
+        // from there): the last estimate says whether the arm could have grasped it.
+        if (resume_state_ == BehaviourState::kApproach && X_WO_) {
+          const Pose X_BO = rs.X_WB.inverse() * *X_WO_;
+          const StepPlan plan = plan_step(X_BO);
+          const auto d = control::decide_grasp(desc_, face_pose(X_BO), cfg_.box, rs.q_arm, cfg_.grasp.options);
+          if (plan.p_goal.norm() <= 2.0 * cfg_.walk.max_step_m + cfg_.grasp.arrive_tol_m && !d.graspable) {
+            set_state(BehaviourState::kUnreachable,
+                      fmt::format("lost sight of the object {:.2f} m from the stand point (out of the camera's view from here); "
+                                  "by the last estimate no grasp: {}", plan.p_goal.norm(), d.reason));
+            break;
+          }
+        }
+        set_state(BehaviourState::kLost, fmt::format("marker not found within search.timeout_s = {:.1f} s", cfg_.search.timeout_s));
+        break;
+      }
+      search_tick(rs, dt);
+      break;
+    case BehaviourState::kReach:
+    case BehaviourState::kClose:
+    case BehaviourState::kLift:
+      if (fresh) gaze_tick(rs, dt);
+      reach_tick(rs);
+      break;
+    default:
+      break;
+  }
+  trace_.t_s.push_back(t_);
+  trace_.p_W_pelvis.push_back(rs.X_WB.translation().head<2>());
+  prev_X_WB_ = rs.X_WB;
+  have_prev_X_WB_ = true;
+}
+
+void Behaviour::gaze_tick(const RobotState& rs, double dt) {
+  // Predict the marker in C now from the world estimate (odometry + current neck).
+  const Pose X_CO_pred = control::camera_in_pelvis(desc_, rs.q_neck[0], rs.q_neck[1]).inverse() * rs.X_WB.inverse() * *X_WO_;
+  const Vec3 p = X_CO_pred.translation();
+  if (!(p.z() > 0.05)) return;  // behind the camera: nothing sensible to servo on
+  control::GazeMeasurement m;
+  m.s = Vec2(p.x() / p.z(), p.y() / p.z());
+  m.depth_m = p.z();
+  // Feed-forward of the body motion (gaze.feed_forward): the pelvis twist from the change of
+  // the robot's X_WB estimate over the last tick.
+  control::BodyMotion body;
+  body.X_WB = rs.X_WB;
+  if (have_prev_X_WB_) {
+    body.v_WB = (rs.X_WB.translation() - prev_X_WB_.translation()) / dt;
+    body.w_WB = rotation_log(rs.X_WB.linear() * prev_X_WB_.linear().transpose()) / dt;
+  }
+  const control::GazeCommand cmd =
+      control::gaze_control(desc_, cfg_.gaze, rs.q_neck, m, cfg_.gaze.feed_forward ? &body : nullptr, dt);
+  robot_.command_neck(cmd.q_next, cmd.q_dot);
+  trace_.gaze_t_s.push_back(t_);
+  trace_.image_error.push_back(m.s);
+  trace_.qd_neck.push_back(cmd.q_dot);
+  if (log_ && t_ - last_neck_log_t_ >= 0.1) {
+    last_neck_log_t_ = t_;
+    json j = base("command");
+    j["command"] = "neck";
+    j["q_rad"] = vec(cmd.q_next);
+    j["qd_rad_s"] = vec(cmd.q_dot);
+    j["image_error"] = vec(m.s);
+    log_->write(j);
+  }
+}
+
+void Behaviour::search_tick(const RobotState& rs, double dt) {
+  // Triangle sweep of the pan over +-amplitude, tilt held at search.tilt.
+  // At each reversal the tilt moves to the next of: search.tilt, the top and the bottom of
+  // the tilt range (a box above or below the view is found too).
+  const double amp = cfg_.search.pan_amplitude_rad;
+  const auto& tilt = desc_.neck.joints[1];
+  const double levels[3] = {cfg_.search.tilt_rad, tilt.max_rad, tilt.min_rad};
+  const double before = search_dir_;
+  if (rs.q_neck[0] >= amp - 1e-3) search_dir_ = -1.0;
+  if (rs.q_neck[0] <= -amp + 1e-3) search_dir_ = 1.0;
+  if (search_dir_ != before) search_level_ = (search_level_ + 1) % 3;
+  const double v = search_dir_ * cfg_.search.pan_speed_rad_s;
+  const double tilt_target = std::clamp(levels[search_level_], tilt.min_rad, tilt.max_rad);
+  const Vec2 q(std::clamp(rs.q_neck[0] + v * dt, -amp, amp), tilt_target);
+  robot_.command_neck(q, Vec2(v, (tilt_target - rs.q_neck[1]) / dt));
+  trace_.gaze_t_s.push_back(t_);
+  trace_.image_error.push_back(Vec2::Zero());
+  trace_.qd_neck.push_back(Vec2(v, 0.0));
+  if (log_ && t_ - last_neck_log_t_ >= 0.1) {
+    last_neck_log_t_ = t_;
+    json j = base("command");
+    j["command"] = "neck";
+    j["q_rad"] = vec(q);
+    j["search"] = true;
+    log_->write(j);
+  }
+}
+
+Pose Behaviour::face_pose(const Pose& X_BO) const {
+  Pose X_BF = X_BO;
+  X_BF.translation() = X_BO * cfg_.p_OF_face;
+  return X_BF;
+}
+
+Behaviour::StepPlan Behaviour::plan_step(const Pose& X_BO) const {
+  StepPlan plan;
+  const Pose X_BF = face_pose(X_BO);
+  const Vec3 p_box = X_BF * Vec3(0, 0, -0.5 * cfg_.box.depth_m);
+  Vec2 a = (-X_BF.linear().col(2)).head<2>();  // approach direction on the ground
+  if (a.norm() < 1e-3) a = p_box.head<2>();
+  a.normalize();
+  const double psi = std::atan2(a.y(), a.x());
+  const Eigen::Rotation2Dd R(psi);
+  plan.p_goal = p_box.head<2>() - R * Vec2(cfg_.grasp.stand_x_m, cfg_.grasp.stand_y_m);
+  plan.heading_error_rad = psi;
+  const double dist = plan.p_goal.norm();
+  if (dist < cfg_.grasp.arrive_tol_m) {
+    plan.arrived = true;
+    return plan;
+  }
+  // Aim at a point behind the stand point on the approach line while far, so the arc
+  // arrives roughly facing the box (the robot cannot turn on the spot or side-step).
+  Vec2 aim = plan.p_goal - R * Vec2(std::min(0.5 * dist, 0.3), 0.0);
+  if (aim.x() < cfg_.walk.min_step_m) aim = plan.p_goal;
+  if (aim.x() < cfg_.walk.min_step_m) {
+    plan.behind = true;
+    return plan;
+  }
+  double r = control::turn_radius_through(aim);
+  if (std::isfinite(r) && std::abs(r) < cfg_.walk.min_turn_radius_m) r = std::copysign(cfg_.walk.min_turn_radius_m, r);
+  const double length = std::clamp(control::arc_length_to(aim), cfg_.walk.min_step_m, cfg_.walk.max_step_m);
+  plan.step = StepCommand{length, r};
+  return plan;
+}
+
+void Behaviour::approach_tick(const RobotState& rs) {
+  const bool continuous = cfg_.walk.mode == WalkMode::kContinuous;
+  const bool boundary = rs.steps_done != steps_done_seen_;
+  if (boundary) {
+    steps_done_seen_ = rs.steps_done;
+    boundary_planned_ = false;
+  }
+  // Continuous: replan at each step boundary from the newest observation, without stopping.
+  if (continuous && !rs.standing_still && !stop_requested_ && !boundary_planned_ && rs.steps_queued <= 1 &&
+      last_obs_t_ > t_ - 0.1) {
+    const Pose X_BO = rs.X_WB.inverse() * *X_WO_;
+    const StepPlan plan = plan_step(X_BO);
+    boundary_planned_ = true;
+    const auto d = control::decide_grasp(desc_, face_pose(X_BO), cfg_.box, rs.q_arm, cfg_.grasp.options);
+    if (plan.arrived || plan.behind || d.graspable || steps_commanded_ >= cfg_.walk.max_steps) {
+      robot_.stop_walking();
+      stop_requested_ = true;
+      if (log_) log_->write(merged("command", json{{"command", "stop_walking"}, {"why", "stand point or graspable: stop and decide standing"}}));
+      log::info("behaviour: stop walking to decide standing (arrived {}, graspable {})", plan.arrived, d.graspable);
+    } else {
+      command_steps({plan.step, plan.step}, fmt::format("continuous replan at step boundary: goal ({:.3f}, {:.3f}) m in B",
+                                                        plan.p_goal.x(), plan.p_goal.y()));
+    }
+    return;
+  }
+  if (!rs.standing_still) return;
+  if (averaging_.size() < static_cast<std::size_t>(cfg_.behaviour.observations_per_decision)) return;
+
+  // Standing, settled, N observations: decide (Sec. 6.2).
+  Vec3 p = Vec3::Zero();
+  for (const Pose& X : averaging_) p += X.translation();
+  Pose X_BO = averaging_.back();
+  X_BO.translation() = p / static_cast<double>(averaging_.size());
+  averaging_.clear();
+  stop_requested_ = false;
+
+  control::GraspDecision d = control::decide_grasp(desc_, face_pose(X_BO), cfg_.box, rs.q_arm, cfg_.grasp.options);
+  const StepPlan plan = plan_step(X_BO);
+  if (log_) {
+    json j = base("decision");
+    j["X_BO"] = pose_json(X_BO);
+    j["graspable"] = d.graspable;
+    j["ik_status"] = control::to_string(d.status);
+    j["reason"] = d.reason;
+    j["stand_goal_B_m"] = vec(plan.p_goal);
+    j["heading_error_rad"] = plan.heading_error_rad;
+    j["steps_so_far"] = steps_commanded_;
+    log_->write(j);
+  }
+  log::info("behaviour: decision: X_BO p = [{:.3f}, {:.3f}, {:.3f}] m, graspable {} ({}), stand goal ({:.3f}, {:.3f}) m",
+            X_BO.translation().x(), X_BO.translation().y(), X_BO.translation().z(), d.graspable,
+            d.graspable ? "IK verified" : d.reason, plan.p_goal.x(), plan.p_goal.y());
+  if (d.graspable) {
+    decision_ = d;
+    reach_phase_ = 0;
+    // The lift pose, verified now, so LIFT never commands an unverified motion.
+    Pose X_BG_lift = d.target.X_BG;
+    X_BG_lift.translation().z() += cfg_.grasp.lift_height_m;
+    control::IkOptions o;
+    o.limit_margin_rad = 0.0;
+    const auto lift = control::solve_arm_ik(desc_.right_arm, X_BG_lift, d.q_grasp, o);
+    lift_ok_ = lift.status == control::IkStatus::kSolved;
+    if (lift_ok_) q_lift_ = lift.q.head<6>();
+    robot_.command_gripper(std::min(desc_.gripper.max_rad, d.target.opening_m + 0.01));
+    robot_.command_arm(d.q_pregrasp);
+    if (log_) {
+      log_->write(merged("command", json{{"command", "gripper"}, {"opening_m", std::min(desc_.gripper.max_rad, d.target.opening_m + 0.01)}}));
+      log_->write(merged("command", json{{"command", "arm"}, {"q_rad", vec(d.q_pregrasp)}, {"target", "pre-grasp"}}));
+    }
+    set_state(BehaviourState::kReach, "graspable: IK verified the grasp and pre-grasp inside the limits; reach pre-grasp");
+    return;
+  }
+  if (plan.arrived) {
+    set_state(BehaviourState::kUnreachable,
+              fmt::format("standing in front of the object at the stand point, but no grasp: {}", d.reason));
+    return;
+  }
+  if (plan.behind) {
+    set_state(BehaviourState::kUnreachable,
+              fmt::format("stand point ({:.3f}, {:.3f}) m is not ahead (no backward/side steps); no grasp: {}",
+                          plan.p_goal.x(), plan.p_goal.y(), d.reason));
+    return;
+  }
+  if (steps_commanded_ >= cfg_.walk.max_steps) {
+    set_state(BehaviourState::kUnreachable, fmt::format("walking.max_steps = {} reached; no grasp: {}", cfg_.walk.max_steps, d.reason));
+    return;
+  }
+  if (continuous)
+    command_steps({plan.step, plan.step}, "continuous: start walking towards the stand point");
+  else
+    command_steps({plan.step}, fmt::format("single step towards stand point ({:.3f}, {:.3f}) m: {}", plan.p_goal.x(),
+                                           plan.p_goal.y(), d.reason));
+  boundary_planned_ = true;  // this plan covers the coming step
+}
+
+bool Behaviour::arm_at(const RobotState& rs, const Vec6d& q) const { return inf_norm(rs.q_arm - q) <= cfg_.grasp.arm_tol_rad; }
+
+void Behaviour::reach_tick(const RobotState& rs) {
+  const auto& d = *decision_;
+  if (t_ - state_since_ > cfg_.grasp.phase_timeout_s) {
+    set_state(BehaviourState::kFailed, fmt::format("{} did not complete within grasp.phase_timeout_s = {:.1f} s (arm error {:.4f} rad)",
+                                                   to_string(state_), cfg_.grasp.phase_timeout_s,
+                                                   inf_norm(rs.q_arm - (reach_phase_ == 0 ? d.q_pregrasp : d.q_grasp))));
+    return;
+  }
+  if (state_ == BehaviourState::kReach) {
+    if (reach_phase_ == 0 && arm_at(rs, d.q_pregrasp)) {
+      reach_phase_ = 1;
+      state_since_ = t_;
+      robot_.command_arm(d.q_grasp);
+      log::info("behaviour: pre-grasp reached; command grasp joints");
+      if (log_) log_->write(merged("command", json{{"command", "arm"}, {"q_rad", vec(d.q_grasp)}, {"target", "grasp"}}));
+    } else if (reach_phase_ == 1 && arm_at(rs, d.q_grasp)) {
+      // Verify before closing: the decision was IK-verified and the measured arm is there.
+      const Pose X_BG = control::forward_kinematics(desc_.right_arm, rs.q_arm);
+      const double err = (X_BG.translation() - d.target.X_BG.translation()).norm();
+      if (!d.graspable || d.status != control::IkStatus::kSolved || err > cfg_.grasp.position_tol_m) {
+        set_state(BehaviourState::kFailed, fmt::format("grasp not verified (graspable {}, gripper {:.4f} m from the grasp point): gripper stays open",
+                                                       d.graspable, err));
+        return;
+      }
+      const double close_to = cfg_.box.width_m - cfg_.grasp.squeeze_m;
+      robot_.command_gripper(close_to);
+      closed_commanded_ = true;
+      gripper_prev_ = rs.gripper_opening_m;
+      gripper_still_since_ = t_;
+      if (log_) log_->write(merged("command", json{{"command", "gripper"}, {"opening_m", close_to}, {"grasp_point_error_m", err}}));
+      set_state(BehaviourState::kClose, fmt::format("at the grasp point (FK error {:.4f} m); close the gripper to {:.3f} m", err, close_to));
+    }
+    return;
+  }
+  if (state_ == BehaviourState::kClose) {
+    if (std::abs(rs.gripper_opening_m - gripper_prev_) > 1e-5) {
+      gripper_prev_ = rs.gripper_opening_m;
+      gripper_still_since_ = t_;
+      return;
+    }
+    if (t_ - gripper_still_since_ < 0.2) return;
+    if (rs.gripper_opening_m > cfg_.box.width_m + cfg_.grasp.grip_tol_m) return;  // still closing (timeout catches a stall)
+    if (lift_ok_) {
+      robot_.command_arm(q_lift_);
+      if (log_) log_->write(merged("command", json{{"command", "arm"}, {"q_rad", vec(q_lift_)}, {"target", "lift"}}));
+      set_state(BehaviourState::kLift, fmt::format("gripper closed at {:.4f} m; lift {:.3f} m", rs.gripper_opening_m, cfg_.grasp.lift_height_m));
+    } else {
+      set_state(BehaviourState::kDone, fmt::format("gripper closed at {:.4f} m; no IK for the lift pose, holding", rs.gripper_opening_m));
+    }
+    return;
+  }
+  if (state_ == BehaviourState::kLift && arm_at(rs, q_lift_))
+    set_state(BehaviourState::kDone, "object grasped and lifted");
+}
+
+}  // namespace vgrasp::control_client

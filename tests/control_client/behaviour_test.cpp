@@ -1,0 +1,328 @@
+// The reach-and-grasp behaviour in closed loop with the KinematicRobot and a fake vision
+// server that renders X_CO from the known object pose and the robot's camera pose
+// (X_WC = X_WB X_BC(q_neck)), with a field of view, a range limit, 30 Hz and optional noise.
+#include "vgrasp/control_client/behaviour.hpp"
+
+#include <cmath>
+#include <random>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "vgrasp/control/kinematics.hpp"
+#include "vgrasp/control_client/run_plots.hpp"
+
+#include <filesystem>
+#include <opencv2/imgcodecs.hpp>
+
+namespace vgrasp::control_client {
+namespace {
+
+using control::deg2rad;
+
+constexpr double kPelvisHeight = 0.67;
+
+/// Marker pose in W for a box whose marked face (normal z_O) faces `facing_yaw` + pi
+/// (towards the robot at the origin when facing_yaw = bearing), centre at p_W_box.
+Pose marker_in_world(const Vec3& p_W_box, double facing_yaw, const control::BoxDimensions& box) {
+  const Vec3 z_O(-std::cos(facing_yaw), -std::sin(facing_yaw), 0.0);  // out of the face, towards the robot
+  const Vec3 y_O(0, 0, 1);
+  const Vec3 x_O = y_O.cross(z_O);
+  Pose X = Pose::Identity();
+  X.linear().col(0) = x_O;
+  X.linear().col(1) = y_O;
+  X.linear().col(2) = z_O;
+  X.translation() = p_W_box + 0.5 * box.depth_m * z_O;
+  return X;
+}
+
+struct FakeVision {
+  Pose X_WO;
+  double noise_m = 0.0, noise_rad = 0.0;
+  double max_range_m = 2.0;
+  bool blind = false;
+  std::mt19937 rng{42};
+  std::uint64_t seq = 0;
+  /// The observation the camera would report now, if it sees the marker.
+  std::optional<Observation> observe(const control::RobotDescription& d, const RobotState& rs) {
+    if (blind) return std::nullopt;
+    const Pose X_WC = rs.X_WB * control::camera_in_pelvis(d, rs.q_neck[0], rs.q_neck[1]);
+    Pose X_CO = X_WC.inverse() * X_WO;
+    const Vec3 p = X_CO.translation();
+    if (p.z() < 0.1 || p.norm() > max_range_m) return std::nullopt;
+    if (std::abs(p.x() / p.z()) > std::tan(deg2rad(30)) || std::abs(p.y() / p.z()) > std::tan(deg2rad(23))) return std::nullopt;
+    if (X_CO.linear().col(2).dot(-p) <= 0) return std::nullopt;  // seen from behind
+    if (noise_m > 0) {
+      std::normal_distribution<double> n(0.0, 1.0);
+      X_CO.translation() += noise_m * Vec3(n(rng), n(rng), n(rng));
+      X_CO.linear() = X_CO.linear() * rotation_exp(noise_rad * Vec3(n(rng), n(rng), n(rng)));
+    }
+    return Observation{rs.t_s, X_CO, ++seq};
+  }
+};
+
+struct Sim {
+  control::RobotDescription desc = control::suralp_description();
+  ClientConfig cfg;
+  std::unique_ptr<KinematicRobot> robot;
+  FakeVision vision;
+  std::ostringstream log_text;
+  RunLog run_log{&log_text};
+  std::unique_ptr<Behaviour> behaviour;
+  Vec3 p_W_box = Vec3::Zero();
+  bool attached = false;
+
+  void start(const Vec3& box_centre_W, double facing_yaw, const Pose& X_WB0 = Pose(Eigen::Translation3d(0, 0, kPelvisHeight))) {
+    p_W_box = box_centre_W;
+    KinematicRobotOptions o;
+    o.contact_opening_m = [this](const RobotState& rs) {
+      // Fingers stop on the box when the gripper point is within 2 cm of the box centre;
+      // once they touch it the box stays in the hand (it is lifted with it).
+      const Vec3 p_W_G = rs.X_WB * control::forward_kinematics(desc.right_arm, rs.q_arm).translation();
+      if ((p_W_G - p_W_box).norm() < 0.02 && rs.gripper_opening_m <= cfg.box.width_m + 1e-4) attached = true;
+      return attached || (p_W_G - p_W_box).norm() < 0.02 ? cfg.box.width_m : 0.0;
+    };
+    robot = std::make_unique<KinematicRobot>(desc, o, X_WB0);
+    vision.X_WO = marker_in_world(box_centre_W, facing_yaw, cfg.box);
+    behaviour = std::make_unique<Behaviour>(desc, cfg, *robot, &run_log);
+  }
+  /// Runs until the behaviour ends or `max_s`; `each` runs every tick before the behaviour.
+  void run(double max_s, const std::function<void(double)>& each = {}) {
+    const double dt = 1.0 / cfg.behaviour.tick_hz;
+    double next_frame = 0.0;
+    while (!behaviour->finished() && robot->read().t_s < max_s) {
+      robot->step(dt);
+      const RobotState rs = robot->read();
+      if (each) each(rs.t_s);
+      if (rs.t_s >= next_frame) {
+        next_frame += 1.0 / 30.0;
+        if (auto obs = vision.observe(desc, rs)) behaviour->on_observation(*obs);
+      }
+      behaviour->tick(rs.t_s);
+    }
+  }
+  Vec3 gripper_in_world() const {
+    const RobotState rs = robot->read();
+    return rs.X_WB * control::forward_kinematics(desc.right_arm, rs.q_arm).translation();
+  }
+  std::vector<nlohmann::json> log_lines() const {
+    std::vector<nlohmann::json> out;
+    std::istringstream in(log_text.str());
+    for (std::string line; std::getline(in, line);) out.push_back(nlohmann::json::parse(line));
+    return out;
+  }
+};
+
+[[maybe_unused]] Vec3 box_at(double distance, double bearing_deg, double z_W) {
+  return Vec3(distance * std::cos(deg2rad(bearing_deg)), distance * std::sin(deg2rad(bearing_deg)), z_W);
+}
+
+
+constexpr double kTableZ = kPelvisHeight + 0.15;  // box centre 0.15 m above the pelvis: in the arm's workspace
+
+void expect_grasped(Sim& sim, double close_error_m) {
+  EXPECT_EQ(sim.behaviour->state(), BehaviourState::kDone) << sim.behaviour->reason();
+  EXPECT_TRUE(sim.behaviour->gripper_closed_commanded());
+  EXPECT_NEAR(sim.robot->read().gripper_opening_m, sim.cfg.box.width_m, sim.cfg.grasp.grip_tol_m);
+  EXPECT_LT(close_error_m, 0.015) << "gripper at close vs true box centre";
+  // Lifted with the object: the gripper is lift_height above the box's original centre.
+  EXPECT_NEAR((sim.gripper_in_world() - (sim.p_W_box + Vec3(0, 0, sim.cfg.grasp.lift_height_m))).norm(), 0.0, 0.02);
+}
+
+/// Runs and records where the gripper was when CLOSE began.
+double run_recording_close(Sim& sim, double max_s) {
+  double close_error = 1e9;
+  bool seen = false;
+  sim.run(max_s, [&](double) {
+    if (!seen && sim.behaviour->state() == BehaviourState::kClose) {
+      seen = true;
+      close_error = (sim.gripper_in_world() - sim.p_W_box).norm();
+    }
+  });
+  if (sim.behaviour->state() == BehaviourState::kClose && !seen) close_error = (sim.gripper_in_world() - sim.p_W_box).norm();
+  return close_error;
+}
+
+TEST(Behaviour, ReachableStartEndsDoneWithGripperClosedAtGraspPoint) {
+  Sim sim;
+  sim.start(box_at(1.2, 20.0, kTableZ), deg2rad(20.0));
+  const double err = run_recording_close(sim, 300.0);
+  expect_grasped(sim, err);
+  std::printf("single step: %d steps, %.1f s, close error %.4f m, %llu log lines\n", sim.behaviour->steps_commanded(),
+              sim.robot->read().t_s, err, static_cast<unsigned long long>(sim.run_log.lines()));
+  // The run log: every line is JSON with t and type; one "state" line per state change.
+  int states = 0;
+  for (const auto& j : sim.log_lines()) {
+    ASSERT_TRUE(j.contains("t") && j.contains("type"));
+    if (j["type"] == "state") ++states;
+  }
+  EXPECT_GE(states, 6);  // WAIT_TARGET->TRACK->APPROACH->REACH->CLOSE->LIFT->DONE
+}
+
+TEST(Behaviour, ReachableWithNoisyVisionStillGrasps) {
+  Sim sim;
+  sim.vision.noise_m = 0.003;
+  sim.vision.noise_rad = deg2rad(0.5);
+  sim.start(box_at(1.2, -15.0, kTableZ), deg2rad(-5.0));
+  const double err = run_recording_close(sim, 300.0);
+  expect_grasped(sim, err);
+  std::printf("noisy: %d steps, %.1f s, close error %.4f m\n", sim.behaviour->steps_commanded(), sim.robot->read().t_s, err);
+}
+
+TEST(Behaviour, ContinuousModeReplansAtStepBoundariesAndGrasps) {
+  Sim single, cont;
+  cont.cfg.walk.mode = WalkMode::kContinuous;
+  single.start(box_at(1.2, 20.0, kTableZ), deg2rad(20.0));
+  cont.start(box_at(1.2, 20.0, kTableZ), deg2rad(20.0));
+  run_recording_close(single, 300.0);
+  const double err = run_recording_close(cont, 300.0);
+  expect_grasped(cont, err);
+  std::printf("continuous: %.1f s vs single step %.1f s\n", cont.robot->read().t_s, single.robot->read().t_s);
+  EXPECT_LT(cont.robot->read().t_s, single.robot->read().t_s);
+}
+
+void expect_unreachable_in_front(Sim& sim) {
+  EXPECT_EQ(sim.behaviour->state(), BehaviourState::kUnreachable) << sim.behaviour->reason();
+  EXPECT_FALSE(sim.behaviour->gripper_closed_commanded());
+  const RobotState rs = sim.robot->read();
+  EXPECT_TRUE(rs.standing_still);
+  const Vec3 p_B_box = rs.X_WB.inverse() * sim.p_W_box;
+  EXPECT_GT(p_B_box.x(), 0.15) << "box ahead";
+  EXPECT_LT(p_B_box.head<2>().norm(), 0.7) << "standing in front of it";
+  std::printf("unreachable: box in B [%.3f %.3f %.3f] after %d steps: %s\n", p_B_box.x(), p_B_box.y(), p_B_box.z(),
+              sim.behaviour->steps_commanded(), sim.behaviour->reason().c_str());
+}
+
+TEST(Behaviour, BoxAboveTheHeadEndsUnreachableStandingInFront) {
+  Sim sim;
+  sim.start(box_at(1.2, 20.0, kPelvisHeight + 0.62 + 0.3), deg2rad(20.0));
+  sim.run(300.0);
+  expect_unreachable_in_front(sim);
+}
+
+TEST(Behaviour, BoxTooLowEndsUnreachableStandingInFront) {
+  Sim sim;
+  sim.start(box_at(1.2, 20.0, kPelvisHeight - 0.35), deg2rad(20.0));
+  sim.run(300.0);
+  expect_unreachable_in_front(sim);
+}
+
+TEST(Behaviour, TargetLostMidApproachStopsHoldsAndResumes) {
+  Sim sim;
+  sim.start(box_at(1.2, 20.0, kTableZ), deg2rad(20.0));
+  double blind_from = -1, blind_until = -1;
+  int steps_at_stop = -1;
+  bool walked_while_blind = false, searched = false;
+  Pose X_WB_hold = Pose::Identity();
+  sim.run(300.0, [&](double t) {
+    const RobotState rs = sim.robot->read();
+    if (blind_from < 0 && rs.steps_done >= 2 && !rs.standing_still) {  // mid-step
+      blind_from = t;
+      blind_until = t + 5.0;
+      sim.vision.blind = true;
+    }
+    if (sim.vision.blind && t > blind_from + 1.5) {  // the step in progress has finished by now
+      if (steps_at_stop < 0) {
+        steps_at_stop = sim.behaviour->steps_commanded();
+        X_WB_hold = rs.X_WB;
+      }
+      walked_while_blind |= !rs.standing_still || sim.behaviour->steps_commanded() != steps_at_stop ||
+                            !X_WB_hold.isApprox(rs.X_WB, 1e-12);
+      searched |= sim.behaviour->state() == BehaviourState::kSearch;
+    }
+    if (sim.vision.blind && t >= blind_until) sim.vision.blind = false;
+  });
+  ASSERT_GT(blind_from, 0);
+  EXPECT_TRUE(searched);
+  EXPECT_FALSE(walked_while_blind);
+  EXPECT_EQ(sim.behaviour->state(), BehaviourState::kDone) << sim.behaviour->reason();
+}
+
+TEST(Behaviour, GripperNeverClosesWhenTheArmDoesNotReachTheVerifiedGrasp) {
+  Sim sim;
+  sim.start(box_at(1.2, 20.0, kTableZ), deg2rad(20.0));
+  sim.robot->set_arm_stuck(true);
+  sim.run(300.0);
+  EXPECT_EQ(sim.behaviour->state(), BehaviourState::kFailed) << sim.behaviour->reason();
+  EXPECT_FALSE(sim.behaviour->gripper_closed_commanded());
+  for (const auto& j : sim.log_lines()) {
+    if (j["type"] == "command" && j["command"] == "gripper") {
+      EXPECT_GT(j["opening_m"].get<double>(), sim.cfg.box.width_m);
+    }
+  }
+}
+
+TEST(Behaviour, GripperNeverClosesWhenDecideGraspDidNotVerify) {
+  // Below the arm's workspace wherever the robot stands: it walks but must never reach or close.
+  Sim sim;
+  sim.start(box_at(1.0, -10.0, kPelvisHeight - 0.30), deg2rad(-10.0));
+  bool reached = false;
+  sim.run(300.0, [&](double) { reached |= sim.behaviour->state() == BehaviourState::kReach; });
+  EXPECT_FALSE(reached);
+  EXPECT_FALSE(sim.behaviour->gripper_closed_commanded());
+  EXPECT_TRUE(is_final(sim.behaviour->state()));
+}
+
+TEST(Behaviour, NoObservationWaitsForTheTarget) {
+  Sim sim;
+  sim.vision.blind = true;
+  sim.start(box_at(1.2, 20.0, kTableZ), deg2rad(20.0));
+  sim.run(5.0);
+  EXPECT_EQ(sim.behaviour->state(), BehaviourState::kWaitTarget);
+  EXPECT_EQ(sim.behaviour->steps_commanded(), 0);
+  EXPECT_TRUE(sim.robot->read().standing_still);
+}
+
+double max_image_error_while_walking(bool feed_forward) {
+  Sim sim;
+  sim.cfg.gaze.feed_forward = feed_forward;
+  sim.start(box_at(1.2, 20.0, kTableZ), deg2rad(20.0));
+  double worst = 0.0;
+  sim.run(300.0, [&](double t) {
+    auto& tr = sim.behaviour->trace();
+    if (t > 3.0 && !sim.robot->read().standing_still && !tr.image_error.empty())
+      worst = std::max(worst, tr.image_error.back().norm());
+  });
+  EXPECT_EQ(sim.behaviour->state(), BehaviourState::kDone);
+  return worst;
+}
+
+TEST(Behaviour, GazeFeedForwardReducesTheImageErrorWhileWalking) {
+  const double with_ff = max_image_error_while_walking(true), without = max_image_error_while_walking(false);
+  std::printf("max |s| while walking: %.4f with feed-forward, %.4f without\n", with_ff, without);
+  EXPECT_LT(with_ff, without);
+}
+
+TEST(RunPlots, WritesWalkingGazeAndPathPngs) {
+  Sim sim;
+  sim.start(box_at(1.2, 20.0, kTableZ), deg2rad(20.0));
+  sim.run(300.0);
+  ASSERT_EQ(sim.behaviour->state(), BehaviourState::kDone);
+  const std::string dir = (std::filesystem::temp_directory_path() / "vgrasp_run_plots_test").string();
+  const auto files = write_run_plots(dir, sim.behaviour->trace(), sim.cfg, sim.desc, sim.behaviour->X_WO_estimate());
+  ASSERT_EQ(files.size(), 3u);
+  for (const auto& f : files) {
+    const cv::Mat img = cv::imread(f);
+    EXPECT_FALSE(img.empty()) << f;
+  }
+}
+
+TEST(BehaviourProbe, DISABLED_PrintArmWorkspace) {
+  const auto d = control::suralp_description();
+  control::BoxDimensions box;
+  for (double z = -0.2; z <= 0.6; z += 0.05) {
+    std::string row = fmt::format("z {:+.2f}: ", z);
+    for (double x = 0.1; x <= 0.6; x += 0.05)
+      for (double y : {-0.3, -0.2, -0.1}) {
+        Pose X_BO = marker_in_world(Vec3(x, y, z), 0.0, box);
+        row += control::decide_grasp(d, X_BO, box, Vec6d::Zero()).graspable ? '#' : '.';
+        if (y == -0.1) row += ' ';
+      }
+    std::printf("%s\n", row.c_str());
+  }
+}
+
+}  // namespace
+}  // namespace vgrasp::control_client

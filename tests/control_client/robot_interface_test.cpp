@@ -1,0 +1,86 @@
+// KinematicRobot (limits, stepping along arcs, stop) and the DryRunRobot's command lines.
+#include "vgrasp/control_client/robot_interface.hpp"
+
+#include <cmath>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+namespace vgrasp::control_client {
+namespace {
+
+using control::deg2rad;
+
+TEST(KinematicRobot, NeckMovesAtItsVelocityLimitAndStopsAtTheJointLimit) {
+  const auto d = control::suralp_description();
+  KinematicRobot r(d);
+  r.command_neck(Vec2(0.0, deg2rad(90.0)), Vec2::Zero());  // beyond the tilt limit (30 deg)
+  r.step(0.01);
+  EXPECT_NEAR(r.read().q_neck[1], d.neck.joints[1].max_velocity_rad_s * 0.01, 1e-12);
+  for (int i = 0; i < 200; ++i) r.step(0.01);
+  EXPECT_NEAR(r.read().q_neck[1], d.neck.joints[1].max_rad, 1e-12);
+}
+
+TEST(KinematicRobot, StepsFollowTheArcOneAfterAnother) {
+  KinematicRobotOptions o;
+  o.step_duration_s = 1.0;
+  o.step_pause_s = 0.2;
+  KinematicRobot r(control::suralp_description(), o);
+  const double radius = 0.5;  // right turn
+  r.command_steps({{0.1, radius}, {0.1, radius}});
+  EXPECT_FALSE(r.read().standing_still);
+  for (int i = 0; i < 100; ++i) r.step(0.01);
+  EXPECT_EQ(r.read().steps_done, 1u);
+  EXPECT_EQ(r.read().steps_queued, 1);  // the second waits for the double-support pause
+  for (int i = 0; i < 200; ++i) r.step(0.01);
+  const RobotState s = r.read();
+  EXPECT_EQ(s.steps_done, 2u);
+  EXPECT_TRUE(s.standing_still);
+  // On the circle of radius 0.5 m centred at (0, -0.5), heading -0.2/0.5 rad.
+  EXPECT_NEAR((s.X_WB.translation().head<2>() - Vec2(0, -radius)).norm(), radius, 1e-9);
+  EXPECT_NEAR(std::atan2(s.X_WB.linear()(1, 0), s.X_WB.linear()(0, 0)), -0.2 / radius, 1e-9);
+}
+
+TEST(KinematicRobot, StopWalkingFinishesTheCurrentStepAndDropsTheQueue) {
+  KinematicRobot r(control::suralp_description());
+  r.command_steps({{0.1, INFINITY}, {0.1, INFINITY}, {0.1, INFINITY}});
+  for (int i = 0; i < 50; ++i) r.step(0.01);  // mid-step
+  r.stop_walking();
+  EXPECT_FALSE(r.read().standing_still);
+  for (int i = 0; i < 300; ++i) r.step(0.01);
+  EXPECT_TRUE(r.read().standing_still);
+  EXPECT_EQ(r.read().steps_done, 1u);
+  EXPECT_NEAR(r.read().X_WB.translation().x(), 0.1, 1e-12);
+}
+
+TEST(KinematicRobot, ArmAndGripperStayInsideTheirLimits) {
+  const auto d = control::suralp_description();
+  KinematicRobot r(d);
+  Vec6d q;
+  q << 10, 10, 10, 10, 10, 10;
+  r.command_arm(q);
+  r.command_gripper(1.0);
+  for (int i = 0; i < 2000; ++i) r.step(0.01);
+  for (int i = 0; i < 6; ++i) EXPECT_DOUBLE_EQ(r.read().q_arm[i], std::min(10.0, d.right_arm.joints[i].max_rad));
+  EXPECT_DOUBLE_EQ(r.read().gripper_opening_m, d.gripper.max_rad);
+}
+
+TEST(DryRunRobot, PrintsEveryCommandItForwards) {
+  KinematicRobot inner(control::suralp_description());
+  std::vector<std::string> lines;
+  DryRunRobot dry(inner, [&](const std::string& l) { lines.push_back(l); });
+  dry.command_steps({{0.1, 0.5}});
+  EXPECT_EQ(inner.read().steps_queued, 1);  // forwarded
+  dry.command_gripper(0.05);
+  dry.command_arm(Vec6d::Zero());
+  dry.stop_walking();
+  dry.command_neck(Vec2(0.1, 0), Vec2::Zero());  // neck: debug log only, not a line
+  ASSERT_EQ(lines.size(), 4u);
+  EXPECT_THAT(lines[0], ::testing::HasSubstr("steps n=1 [length=0.100 m, r_c=0.500 m]"));
+  EXPECT_THAT(lines[1], ::testing::HasSubstr("gripper opening=0.0500 m"));
+  EXPECT_THAT(lines[3], ::testing::HasSubstr("stop walking"));
+  EXPECT_EQ(dry.commands(), 4u);
+}
+
+}  // namespace
+}  // namespace vgrasp::control_client
