@@ -16,6 +16,7 @@
 #include "vgrasp/control_client/robot_interface.hpp"
 #include "vgrasp/control_client/run_plots.hpp"
 #include "vgrasp/control_client/vision_link.hpp"
+#include "vgrasp/io/token_file.hpp"
 #include "vgrasp/io/robot_description_yaml.hpp"
 #include "vgrasp/proto/convert.hpp"
 
@@ -29,6 +30,8 @@ int main(int argc, char** argv) {
   double duration_s = 0, print_every_s = 0.5;
   bool print_all = false;
   app.add_option("--server", server, "vision server HOST:PORT")->capture_default_str();
+  std::string token_file;
+  app.add_option("--auth-token-file", token_file, "shared token for a server that requires one (file, chmod 600)");
   app.add_option("--watchdog-ms", watchdog_ms, "no observation for this long -> target LOST")->capture_default_str();
   app.add_option("--duration", duration_s, "exit after this many seconds (0 = run until SIGINT/SIGTERM)");
   app.add_option("--print-every", print_every_s, "print one received observation per this many seconds")
@@ -71,6 +74,7 @@ int main(int argc, char** argv) {
 
     control_client::VisionLinkOptions o;
     o.client.server = net::parse_endpoint(server, "--server");
+    if (!token_file.empty()) o.auth_token = io::load_token_file(token_file);
     o.watchdog = std::chrono::milliseconds(watchdog_ms);
     net::asio::io_context io;
     auto last_print = std::chrono::steady_clock::time_point{};
