@@ -57,6 +57,7 @@ int main(int argc, char** argv) {
   app.add_option("--pipeline", pipeline, "fast (default: sub-pixel detector with tracking) | thesis (plain OpenCV, §6.1)")
       ->check(CLI::IsMember({"fast", "thesis"}))
       ->capture_default_str();
+  app.add_flag("--show", o.show, "show the frames with the detection drawn on them; left click picks the target");
   bool no_adapt = false;
   app.add_flag("--no-adapt", no_adapt, "after a pick, do not follow slow illumination changes");
   app.add_option("--name", o.name, "name sent in Hello")->capture_default_str();
@@ -74,6 +75,8 @@ int main(int argc, char** argv) {
     if (!hsv.empty()) o.initial_range = parse_hsv(hsv);
     if (!pick.empty()) o.pick_first_frame = parse_uv(pick);
     o.thesis_pipeline = pipeline == "thesis";
+    if (o.show && !std::getenv("DISPLAY") && !std::getenv("WAYLAND_DISPLAY") && !std::getenv("QT_QPA_PLATFORM"))
+      throw std::runtime_error("--show needs a display: DISPLAY is not set");
     if (!token_file.empty()) o.server.session.required_token = io::load_token_file(token_file);
     if (o.server.session.required_token.empty() && o.server.bind_address != "127.0.0.1" &&
         o.server.bind_address != "::1")

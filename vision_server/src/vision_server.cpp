@@ -1,5 +1,9 @@
 #include "vgrasp/vision_server/vision_server.hpp"
 
+#include <opencv2/calib3d.hpp>
+#include <opencv2/highgui.hpp>
+#include <opencv2/imgproc.hpp>
+
 #include "vgrasp/io/calibration_yaml.hpp"
 #include "vgrasp/io/log.hpp"
 #include "vgrasp/proto/convert.hpp"
@@ -7,6 +11,56 @@
 namespace vgrasp::vision_server {
 
 namespace {
+
+// The --show window (HighGUI, needs a display): the frame with the detected corners
+// and the object frame drawn on it; a left click picks the target colour there.
+class OperatorWindow {
+ public:
+  explicit OperatorWindow(std::string name) : name_(std::move(name)) {
+    cv::namedWindow(name_, cv::WINDOW_AUTOSIZE);
+    cv::setMouseCallback(name_, &OperatorWindow::on_mouse, this);
+  }
+  ~OperatorWindow() { cv::destroyWindow(name_); }
+  std::optional<std::pair<double, double>> take_click() {
+    std::lock_guard lock(m_);
+    auto c = click_;
+    click_.reset();
+    return c;
+  }
+  void show(const cv::Mat& bgr, const vision::CameraIntrinsics& cam, const vision::MarkerDetection& d, double side_m) {
+    bgr.copyTo(canvas_);
+    if (d.found) {
+      for (int i = 0; i < 4; ++i) {
+        const cv::Point2d p(d.corners_px[i].x(), d.corners_px[i].y());
+        cv::circle(canvas_, p, 4, {0, 255, 255}, 1, cv::LINE_AA);
+        cv::putText(canvas_, std::to_string(i + 1), p + cv::Point2d(5, -5), cv::FONT_HERSHEY_SIMPLEX, 0.5,
+                    {0, 255, 255}, 1, cv::LINE_AA);
+      }
+      const Eigen::AngleAxisd aa(d.X_CO.linear());
+      const Vec3 r = aa.axis() * aa.angle();
+      cv::drawFrameAxes(canvas_, cv::Mat(cam.K_cv()), cam.distortion_cv(), cv::Vec3d(r.x(), r.y(), r.z()),
+                        cv::Vec3d(d.X_CO.translation().x(), d.X_CO.translation().y(), d.X_CO.translation().z()),
+                        static_cast<float>(side_m));
+    } else {
+      cv::putText(canvas_, "LOST: " + d.lost_reason, {10, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {0, 0, 255}, 1,
+                  cv::LINE_AA);
+    }
+    cv::imshow(name_, canvas_);
+    cv::waitKey(1);
+  }
+
+ private:
+  static void on_mouse(int event, int x, int y, int, void* self) {
+    if (event != cv::EVENT_LBUTTONDOWN) return;
+    auto* w = static_cast<OperatorWindow*>(self);
+    std::lock_guard lock(w->m_);
+    w->click_ = std::pair<double, double>(x, y);
+  }
+  std::string name_;
+  cv::Mat canvas_;
+  std::mutex m_;
+  std::optional<std::pair<double, double>> click_;
+};
 
 vision::CameraIntrinsics resolve_camera(const VisionServerOptions& o, const FrameSource& src) {
   if (!o.calibration_path.empty()) return io::load_camera_calibration(o.calibration_path).intrinsics;
@@ -152,6 +206,8 @@ void VisionServer::pipeline_loop() {
   std::optional<vision::AdaptState> adapt;
   std::uint64_t seen_revision = 0;
   log::CountedWarnings warnings;
+  std::unique_ptr<OperatorWindow> display;
+  if (options_.show) display = std::make_unique<OperatorWindow>("vgrasp vision_server: click the target");
   auto alive = alive_;
   while (!stopping_) {
     auto frame = source_->next();
@@ -199,19 +255,27 @@ void VisionServer::pipeline_loop() {
       camera = camera_;
     }
     ++seq;
-    if (seq == 1 && options_.pick_first_frame) {
-      const auto [u, v] = *options_.pick_first_frame;
+    // The operator's click: --pick on the first frame, or a left click in the --show window.
+    std::optional<std::pair<double, double>> click;
+    if (seq == 1 && options_.pick_first_frame) click = options_.pick_first_frame;
+    if (display) {
+      if (auto c = display->take_click()) click = c;
+    }
+    if (click) {
+      const auto [u, v] = *click;
       try {
         const auto pick = vision::hsv_range_from_pick(frame->bgr, static_cast<int>(std::lround(u)),
                                                       static_cast<int>(std::lround(v)), options_.pick_options);
         config.hsv = pick.range;
+        adapt.reset();
         if (options_.adapt_to_lighting) adapt = vision::make_adapt_state(pick);
+        workspace.reset_tracking();
         std::lock_guard lock(mutex_);
         range_ = pick.range;
-        log::info("--pick {},{}: target range hue {}..{} sat {}..{} val {}..{}", u, v, pick.range.hue_min,
+        log::info("pick at {},{}: target range hue {}..{} sat {}..{} val {}..{}", u, v, pick.range.hue_min,
                   pick.range.hue_max, pick.range.sat_min, pick.range.sat_max, pick.range.val_min, pick.range.val_max);
       } catch (const std::invalid_argument& e) {
-        log::warn("--pick: {}; keeping the initial range", e.what());
+        log::warn("pick at {},{}: {}; keeping the current range", u, v, e.what());
       }
     }
     if (options_.thesis_pipeline) {
@@ -229,6 +293,7 @@ void VisionServer::pipeline_loop() {
                   config.hsv.val_min, config.hsv.val_max);
       }
     }
+    if (display) display->show(frame->bgr, camera, d, options_.marker_side_m);
     v1::Envelope e;
     auto* obs = e.mutable_marker_observation();
     proto::to_proto(d, options_.marker_side_m, *obs);

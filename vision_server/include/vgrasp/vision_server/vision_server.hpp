@@ -38,6 +38,7 @@ struct VisionServerOptions {
   bool thesis_pipeline = false;          ///< --pipeline thesis: the plain OpenCV §6.1 pipeline
   vision::MarkerDetectorConfig detector; ///< hsv and marker side are taken from the fields above
   std::uint64_t max_frames = 0;          ///< 0 = until the source ends or stop()
+  bool show = false;                     ///< --show: operator window (needs a display); click = pick
 };
 
 struct VisionServerStats {
