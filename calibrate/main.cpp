@@ -69,7 +69,7 @@ int main(int argc, char** argv) {
       if (images[i].empty()) {
         std::cout << "  unreadable image, skipped\n";
       } else if (!info.found) {
-        std::cout << "  board not found, skipped (" << info.skip_reason << ")\n";
+        std::cout << "  skipped: " << info.skip_reason << "\n";
       } else {
         std::cout << "  found  rms " << std::fixed << std::setprecision(3) << info.rms_px << " px  sub-pixel window "
                   << 2 * info.subpix_half_window + 1 << " px (corner spacing " << std::setprecision(1)

@@ -64,6 +64,8 @@ TEST_F(CalibrateTool, RecoversRenderedIntrinsicsAndWritesLoadableYaml) {
   const auto truth = vision::default_synthetic_camera();
   write_views(truth, 12);
   std::ofstream(dir_ / "images" / "zz_not_an_image.png") << "garbage";
+  // A stray image of another size sorted first must not veto the set (seen on OpenCV's own samples).
+  cv::imwrite((dir_ / "images" / "aa_other_size.png").string(), cv::Mat(459, 612, CV_8UC3, cv::Scalar(90, 90, 90)));
   const auto yaml = dir_ / "cam.yaml";
   std::string out;
   ASSERT_EQ(run("--board 9x6 --square 0.025 --dir " + (dir_ / "images").string() + " -o " + yaml.string(), &out), 0)
@@ -71,6 +73,7 @@ TEST_F(CalibrateTool, RecoversRenderedIntrinsicsAndWritesLoadableYaml) {
   EXPECT_THAT(out, ::testing::HasSubstr("zz_not_an_image.png"));
   EXPECT_THAT(out, ::testing::HasSubstr("unreadable image, skipped"));
   EXPECT_THAT(out, ::testing::HasSubstr("sub-pixel window"));
+  EXPECT_THAT(out, ::testing::HasSubstr("size 612x459 differs from most images' 640x480"));
   const auto f = io::load_camera_calibration(yaml.string());
   EXPECT_NEAR(f.intrinsics.fx, truth.fx, 2.0);
   EXPECT_NEAR(f.intrinsics.fy, truth.fy, 2.0);

@@ -48,6 +48,23 @@ CalibrationResult calibrate_chessboard(const std::vector<cv::Mat>& images, const
   for (int j = 0; j < opt.inner_rows; ++j)
     for (int i = 0; i < opt.inner_cols; ++i)
       board.emplace_back(static_cast<float>(i * opt.square_m), static_cast<float>(j * opt.square_m), 0.f);
+  // The calibration's image size is the most common one among usable images, so a
+  // stray image of another size (even the first) cannot veto the whole set.
+  {
+    std::vector<std::pair<cv::Size, int>> counts;
+    for (const cv::Mat& im : images) {
+      if (im.empty() || (im.type() != CV_8UC3 && im.type() != CV_8UC1)) continue;
+      auto it = std::find_if(counts.begin(), counts.end(), [&](const auto& c) { return c.first == im.size(); });
+      if (it == counts.end()) counts.emplace_back(im.size(), 1);
+      else ++it->second;
+    }
+    int best = 0;
+    for (const auto& [size, n] : counts)
+      if (n > best) {
+        best = n;
+        image_size = size;
+      }
+  }
   for (size_t n = 0; n < images.size(); ++n) {
     CalibrationImageInfo& info = res.images[n];
     const cv::Mat& im = images[n];
@@ -59,9 +76,8 @@ CalibrationResult calibrate_chessboard(const std::vector<cv::Mat>& images, const
       info.skip_reason = "unsupported image type " + std::to_string(im.type()) + " (expected 8-bit grey or BGR)";
       continue;
     }
-    if (image_size.width == 0) image_size = im.size();
     if (im.size() != image_size) {
-      info.skip_reason = "size " + std::to_string(im.cols) + "x" + std::to_string(im.rows) + " differs from the first image's " +
+      info.skip_reason = "size " + std::to_string(im.cols) + "x" + std::to_string(im.rows) + " differs from most images' " +
                          std::to_string(image_size.width) + "x" + std::to_string(image_size.height);
       continue;
     }

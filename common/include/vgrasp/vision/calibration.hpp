@@ -7,7 +7,8 @@
 // model k1, k2, p1, p2 (k3 optional). Per-image RMS; an image whose RMS exceeds
 // max(outlier_factor · median, median + outlier_min_px) is an outlier, optionally dropped
 // before recalibrating. Board frame: inner corner (i, j) at (i·square, j·square, 0).
-// Unusable images (empty, wrong type or size, board not found) are skipped with a reason;
+// Unusable images (empty, wrong type, a size other than the most common one, board not
+// found) are skipped with a reason;
 // fewer than min_images usable → ok = false with `error` (an expected outcome, no throw).
 // Throws std::invalid_argument only for invalid options (values printed).
 
