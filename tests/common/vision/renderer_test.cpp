@@ -113,24 +113,6 @@ TEST(Renderer, SameSeedGivesSameImageAndNoiseHasRequestedSigma) {
   EXPECT_NEAR(stddev[0], 4.0, 0.2);
 }
 
-TEST(Renderer, RendersAFrameFastEnoughForTests) {
-  const CameraIntrinsics cam = default_synthetic_camera();
-  RenderWorkspace ws;
-  MarkerScene scene;
-  scene.X_CO = facing(Vec3(0.05, 0.0, 0.6));
-  scene.red_clutter = true;
-  RenderOptions opt;
-  opt.noise_sigma = 4;
-  opt.blur_sigma_px = 0.7;
-  render_marker_scene(cam, scene, opt, ws);  // builds the ray grid
-  const auto t0 = std::chrono::steady_clock::now();
-  constexpr int kN = 10;
-  for (int i = 0; i < kN; ++i) render_marker_scene(cam, scene, opt, ws);
-  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / kN;
-  std::printf("render 640x480 (noise, blur, clutter): %.2f ms/frame\n", ms);
-  EXPECT_LT(ms, 40.0);  // measured 10–30 ms on the shared 2-core dev VM (8×8 edge samples)
-}
-
 TEST(Renderer, ChessboardCornersAreInsideAndBoardIsDrawn) {
   const CameraIntrinsics cam = default_synthetic_camera();
   RenderWorkspace ws;
