@@ -8,8 +8,8 @@
 namespace vgrasp::control {
 namespace {
 
-bool zero(double v) { return std::abs(v) < 1e-12; }
-bool right_angle(double alpha) { return std::abs(std::abs(std::sin(alpha)) - 1.0) < 1e-12; }
+using detail::right_angle;
+using detail::zero;
 
 void throw_if_bad(const std::vector<std::string>& problems, const char* what) {
   if (problems.empty()) return;

@@ -8,6 +8,10 @@
 
 namespace vgrasp::control::detail {
 
+/// Structure checks of the analytic solvers: a DH length that must be zero, and a twist of +-90 deg.
+inline bool zero(double v) { return std::abs(v) < 1e-12; }
+inline bool right_angle(double alpha) { return std::abs(std::abs(std::sin(alpha)) - 1.0) < 1e-12; }
+
 /// For a link with alpha = +-90 deg and a = 0, the DH x axis is sign(sin alpha) z_{i-1} x z_i.
 inline Vec3 x_axis_between(const DhLink& link, const Vec3& z_prev, const Vec3& z) {
   return (std::sin(link.alpha_rad) > 0.0 ? 1.0 : -1.0) * z_prev.cross(z);
