@@ -1,110 +1,23 @@
 #pragma once
-// The robot side of the control client, as an interface, so that the simulator bridge
-// (TCP), a real robot bridge and the in-process KinematicRobot are interchangeable.
-//  - read(): one consistent snapshot of the robot (joint positions in radians, gripper
-//    opening in metres, pelvis pose estimate X_WB, support phase, walking progress, time).
-//  - command_*(): targets for the neck (positions + velocities), right arm (positions),
-//    gripper (opening), and walking (a queue of body steps along circular arcs).
-// Walking: a StepCommand is one body step of `length_m` along an arc of radius
-// `turn_radius_m` (positive turns right, Eq. 3.8; +inf straight), executed by the robot's
-// walking generator (two swings from standing in the sequential mode, one stride in the
-// continuous mode). command_steps() replaces the steps that have not started; the step in
-// progress always finishes. stop_walking() drops the queue (the current step finishes).
-// Frames: W world, B pelvis (x forward, y left, z up); see common/.../geometry/frames.md.
-// No call allocates except command_steps (queue) and the DryRunRobot's log lines.
+// The control client's robot side: the RobotInterface (common/control/robot_model.hpp,
+// shared with the simulator), the in-process KinematicRobot, and the DryRunRobot decorator.
+// The TCP bridge to robot_sim is sim_robot.hpp.
 
-#include <array>
 #include <cstdint>
-#include <deque>
 #include <functional>
-#include <limits>
 #include <string>
-#include <vector>
 
-#include "vgrasp/control/arm_ik.hpp"
-#include "vgrasp/control/robot_description.hpp"
-#include "vgrasp/control/walking.hpp"
-#include "vgrasp/geometry/pose.hpp"
+#include "vgrasp/control/robot_model.hpp"
 
 namespace vgrasp::control_client {
 
+using control::KinematicRobot;
+using control::KinematicRobotOptions;
+using control::RobotInterface;
+using control::RobotState;
+using control::StepCommand;
 using control::SupportPhase;
 using control::Vec6d;
-
-struct StepCommand {
-  double length_m = 0.0;                                             ///< body travel along the arc (>= 0)
-  double turn_radius_m = std::numeric_limits<double>::infinity();    ///< r_c; > 0 right, < 0 left, inf straight
-};
-
-struct RobotState {
-  double t_s = 0.0;                     ///< robot clock
-  Vec2 q_neck = Vec2::Zero();           ///< pan, tilt (rad)
-  Vec2 qd_neck = Vec2::Zero();          ///< pan, tilt velocity (rad/s)
-  Vec6d q_arm = Vec6d::Zero();          ///< right arm, joints of RobotDescription::right_arm (rad)
-  double gripper_opening_m = 0.0;
-  Pose X_WB = Pose::Identity();         ///< pelvis pose estimate in W
-  SupportPhase phase = SupportPhase::kDouble;
-  bool standing_still = true;           ///< no step in progress and none queued
-  std::uint64_t steps_done = 0;         ///< steps completed since start (monotone)
-  int steps_queued = 0;                 ///< steps accepted but not started
-};
-
-class RobotInterface {
- public:
-  virtual ~RobotInterface() = default;
-  virtual RobotState read() const = 0;
-  /// Neck position targets (rad) and the velocity (rad/s) to move with (feed-forward).
-  virtual void command_neck(const Vec2& q, const Vec2& qd) = 0;
-  virtual void command_arm(const Vec6d& q) = 0;
-  virtual void command_gripper(double opening_m) = 0;
-  virtual void command_steps(const std::vector<StepCommand>& steps) = 0;
-  virtual void stop_walking() = 0;
-};
-
-/// Parameters of the in-process kinematic model.
-struct KinematicRobotOptions {
-  double step_duration_s = 1.0;   ///< one body step (two swings of T = 0.5 s each)
-  double step_pause_s = 0.2;      ///< double support between queued steps (sequential gait)
-  /// Smallest opening the fingers reach when closing on an object: set by tests/simulations
-  /// to the box width when the gripper is at the box (contact); 0 = free closing.
-  std::function<double(const RobotState&)> contact_opening_m;
-};
-
-/// An in-process kinematic robot: the pelvis follows the commanded steps along their arcs
-/// (smooth in time, step by step), neck/arm/gripper move toward their commands at the
-/// description's velocity limits and stay inside the joint limits. Time advances by
-/// step(dt). Used by the tests and by --robot dry-run.
-class KinematicRobot final : public RobotInterface {
- public:
-  explicit KinematicRobot(control::RobotDescription robot, KinematicRobotOptions options = {},
-                          const Pose& X_WB0 = Pose::Identity());
-  RobotState read() const override { return state_; }
-  void command_neck(const Vec2& q, const Vec2& qd) override;
-  void command_arm(const Vec6d& q) override;
-  void command_gripper(double opening_m) override;
-  void command_steps(const std::vector<StepCommand>& steps) override;
-  void stop_walking() override;
-
-  /// Advances the model by dt > 0 seconds (throws std::invalid_argument otherwise).
-  void step(double dt);
-  /// Tests: freeze the arm (it ignores commands), to check the behaviour's verification.
-  void set_arm_stuck(bool stuck) { arm_stuck_ = stuck; }
-  const control::RobotDescription& description() const { return robot_; }
-
- private:
-  control::RobotDescription robot_;
-  KinematicRobotOptions opt_;
-  RobotState state_;
-  Vec2 neck_target_ = Vec2::Zero();
-  Vec6d arm_target_ = Vec6d::Zero();
-  double gripper_target_ = 0.0;
-  std::deque<StepCommand> queue_;
-  bool in_step_ = false;
-  StepCommand current_;
-  double step_t_ = 0.0, pause_left_ = 0.0;
-  Pose X_WB_step0_ = Pose::Identity();
-  bool arm_stuck_ = false;
-};
 
 /// Decorator: logs every command (log::info and the optional line sink, one line each,
 /// "dry-run: arm q=[...]") and forwards it to the wrapped robot (the KinematicRobot for
