@@ -1,8 +1,8 @@
 # vgrasp::proto — the generated protobuf code for proto/vgrasp/v1/*.proto plus the
 # pure framing codec (varint-delimited envelopes; no sockets).
 vgrasp_add_library(NAME proto
-  SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/vgrasp/v1/vgrasp.proto src/codec.cpp src/convert.cpp
-  PUBLIC_DEPS protobuf::libprotobuf vgrasp::vision)
+  SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/vgrasp/v1/vgrasp.proto src/codec.cpp src/convert.cpp src/robot_convert.cpp
+  PUBLIC_DEPS protobuf::libprotobuf vgrasp::vision vgrasp::control)
 target_include_directories(vgrasp_proto PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
 protobuf_generate(TARGET vgrasp_proto LANGUAGE cpp
   IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR}

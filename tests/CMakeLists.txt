@@ -39,3 +39,8 @@ if(NOT VGRASP_COMMON_ONLY)
   target_compile_definitions(calibrate_tool_test PRIVATE VGRASP_CALIBRATE_BIN="$<TARGET_FILE:calibrate>")
   add_dependencies(calibrate_tool_test calibrate)
 endif()
+
+if(NOT VGRASP_COMMON_ONLY)
+  # The simulator's world and judge (no sockets).
+  vgrasp_add_tests(GLOB ${CMAKE_CURRENT_SOURCE_DIR}/sim/*_test.cpp DEPS vgrasp::sim_world LABELS unit TIMEOUT 120)
+endif()

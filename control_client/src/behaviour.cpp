@@ -264,7 +264,8 @@ void Behaviour::search_tick(const RobotState& rs, double dt) {
   const double v = search_dir_ * cfg_.search.pan_speed_rad_s;
   const double tilt_target = std::clamp(levels[search_level_], tilt.min_rad, tilt.max_rad);
   const Vec2 q(std::clamp(rs.q_neck[0] + v * dt, -amp, amp), tilt_target);
-  robot_.command_neck(q, Vec2(v, (tilt_target - rs.q_neck[1]) / dt));
+  const double tilt_rate = std::clamp((tilt_target - rs.q_neck[1]) / dt, -tilt.max_velocity_rad_s, tilt.max_velocity_rad_s);
+  robot_.command_neck(q, Vec2(v, tilt_rate));
   trace_.gaze_t_s.push_back(t_);
   trace_.image_error.push_back(Vec2::Zero());
   trace_.qd_neck.push_back(Vec2(v, 0.0));
@@ -422,11 +423,20 @@ void Behaviour::reach_tick(const RobotState& rs) {
   }
   if (state_ == BehaviourState::kReach) {
     if (reach_phase_ == 0 && arm_at(rs, d.q_pregrasp)) {
+      // Pre-grasp to grasp along the approach axis (a straight line, 1 cm waypoints, each
+      // IK-solved from the previous one), so the hand does not sweep into the box.
       reach_phase_ = 1;
       state_since_ = t_;
-      robot_.command_arm(d.q_grasp);
-      log::info("behaviour: pre-grasp reached; command grasp joints");
-      if (log_) log_->write(merged("command", json{{"command", "arm"}, {"q_rad", vec(d.q_grasp)}, {"target", "grasp"}}));
+      approach_path_ = straight_line_path(d.target.X_BG_pregrasp, d.target.X_BG, d.q_pregrasp, d.q_grasp);
+      approach_index_ = 0;
+      robot_.command_arm(approach_path_.front());
+      log::info("behaviour: pre-grasp reached; approach the grasp point along {} waypoints", approach_path_.size());
+      if (log_) log_->write(merged("command", json{{"command", "arm"}, {"q_rad", vec(approach_path_.front())}, {"target", "approach"}}));
+    } else if (reach_phase_ == 1 && approach_index_ + 1 < approach_path_.size()) {
+      if (inf_norm(rs.q_arm - approach_path_[approach_index_]) <= 3 * cfg_.grasp.arm_tol_rad) {
+        ++approach_index_;
+        robot_.command_arm(approach_path_[approach_index_]);
+      }
     } else if (reach_phase_ == 1 && arm_at(rs, d.q_grasp)) {
       // Verify before closing: the decision was IK-verified and the measured arm is there.
       const Pose X_BG = control::forward_kinematics(desc_.right_arm, rs.q_arm);
@@ -455,7 +465,11 @@ void Behaviour::reach_tick(const RobotState& rs) {
     if (t_ - gripper_still_since_ < 0.2) return;
     if (rs.gripper_opening_m > cfg_.box.width_m + cfg_.grasp.grip_tol_m) return;  // still closing (timeout catches a stall)
     if (lift_ok_) {
-      robot_.command_arm(q_lift_);
+      Pose X_BG_lift = d.target.X_BG;
+      X_BG_lift.translation().z() += cfg_.grasp.lift_height_m;
+      approach_path_ = straight_line_path(d.target.X_BG, X_BG_lift, rs.q_arm, q_lift_);
+      approach_index_ = 0;
+      robot_.command_arm(approach_path_.front());
       if (log_) log_->write(merged("command", json{{"command", "arm"}, {"q_rad", vec(q_lift_)}, {"target", "lift"}}));
       set_state(BehaviourState::kLift, fmt::format("gripper closed at {:.4f} m; lift {:.3f} m", rs.gripper_opening_m, cfg_.grasp.lift_height_m));
     } else {
@@ -463,8 +477,40 @@ void Behaviour::reach_tick(const RobotState& rs) {
     }
     return;
   }
-  if (state_ == BehaviourState::kLift && arm_at(rs, q_lift_))
-    set_state(BehaviourState::kDone, "object grasped and lifted");
+  if (state_ == BehaviourState::kLift) {
+    if (approach_index_ + 1 < approach_path_.size()) {
+      if (inf_norm(rs.q_arm - approach_path_[approach_index_]) <= 3 * cfg_.grasp.arm_tol_rad)
+        robot_.command_arm(approach_path_[++approach_index_]);
+    } else if (arm_at(rs, q_lift_)) {
+      set_state(BehaviourState::kDone, "object grasped and lifted");
+    }
+  }
+}
+
+std::vector<Vec6d> Behaviour::straight_line_path(const Pose& X_from, const Pose& X_to, const Vec6d& q_from,
+                                                 const Vec6d& q_to) const {
+  // Waypoints 1 cm apart on the straight line (orientation of X_to), each IK-solved from the
+  // previous one; the last is q_to. Any waypoint without IK: just q_to (a joint-space move).
+  std::vector<Vec6d> path;
+  const Vec3 p0 = X_from.translation(), p1 = X_to.translation();
+  const int n = std::max(1, static_cast<int>(std::ceil((p1 - p0).norm() / 0.01)));
+  path.reserve(static_cast<std::size_t>(n));
+  control::IkOptions o;
+  o.limit_margin_rad = 0.0;
+  Vec6d seed = q_from;
+  for (int k = 1; k < n; ++k) {
+    Pose X = X_to;
+    X.translation() = p0 + (p1 - p0) * (static_cast<double>(k) / n);
+    const auto ik = control::solve_arm_ik(desc_.right_arm, X, seed, o);
+    if (ik.status != control::IkStatus::kSolved) {
+      path.clear();
+      break;
+    }
+    seed = ik.q.head<6>();
+    path.push_back(seed);
+  }
+  path.push_back(q_to);
+  return path;
 }
 
 }  // namespace vgrasp::control_client

@@ -1,9 +1,18 @@
 // control_client: consumes the vision server's marker stream and drives a RobotInterface
 // with the reach-and-grasp behaviour (thesis Sec. 6.2) at a fixed tick rate.
-// With no robot connected (--robot dry-run, the default and for now the only bridge) the
-// commands go to a KinematicRobot through a DryRunRobot that prints each one ("dry-run: ...").
-// Exit code: 0 when observations were received, 3 when none were, 2 on errors.
+//   --robot dry-run          a KinematicRobot in this process; every command is printed.
+//   --robot sim://HOST:PORT  robot_sim over TCP (sim_robot.hpp). With --lockstep the
+//                            simulator's clock advances with this control loop: each tick
+//                            waits for the RobotState and for the observation of the newest
+//                            camera frame (at most --lockstep-wait-ms of wall time, so a dead
+//                            vision server cannot stall the robot: the behaviour then sees
+//                            the target go stale on the robot clock and stops walking).
+// Exit code: dry-run: 0 when observations were received, 3 when none were; sim: 0 when the
+// simulator judged the grasp successful, 4 for any other outcome (or none); 2 on errors.
+#include <unistd.h>
+
 #include <csignal>
+#include <cstdio>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
@@ -15,9 +24,10 @@
 #include "vgrasp/control_client/client_config.hpp"
 #include "vgrasp/control_client/robot_interface.hpp"
 #include "vgrasp/control_client/run_plots.hpp"
+#include "vgrasp/control_client/sim_robot.hpp"
 #include "vgrasp/control_client/vision_link.hpp"
-#include "vgrasp/io/token_file.hpp"
 #include "vgrasp/io/robot_description_yaml.hpp"
+#include "vgrasp/io/token_file.hpp"
 #include "vgrasp/proto/convert.hpp"
 
 using namespace vgrasp;
@@ -26,9 +36,9 @@ int main(int argc, char** argv) {
   CLI::App app{"vgrasp control client: gaze, walking and grasping from the vision server's marker stream"};
   std::string server = "127.0.0.1:7450", log_level = "info", log_file, config_file, robot_kind = "dry-run", run_log_file,
               description_file, plots_dir;
-  int watchdog_ms = 500;
+  int watchdog_ms = 500, lockstep_wait_ms = 1000;
   double duration_s = 0, print_every_s = 0.5;
-  bool print_all = false;
+  bool print_all = false, lockstep = false, exit_when_done = false, status_line = false, quiet_observations = false;
   app.add_option("--server", server, "vision server HOST:PORT")->capture_default_str();
   std::string token_file;
   app.add_option("--auth-token-file", token_file, "shared token for a server that requires one (file, chmod 600)");
@@ -37,13 +47,19 @@ int main(int argc, char** argv) {
   app.add_option("--print-every", print_every_s, "print one received observation per this many seconds")
       ->capture_default_str();
   app.add_flag("--print-all", print_all, "print every received observation");
+  app.add_flag("--quiet-observations", quiet_observations, "do not print observations");
   app.add_option("--log-level", log_level, "trace|debug|info|warn|error|off")->capture_default_str();
   app.add_option("--log-file", log_file, "also log to this file");
   app.add_option("--config", config_file, "control client configuration (YAML; default: built-in defaults, "
                                           "the same as config/control_client.yaml)");
-  app.add_option("--robot", robot_kind, "robot bridge: dry-run (kinematic model, prints the commands it would send)")
-      ->check(CLI::IsMember({"dry-run"}))
+  app.add_option("--robot", robot_kind,
+                 "robot bridge: dry-run (kinematic model, prints the commands it would send) | sim://HOST:PORT (robot_sim)")
       ->capture_default_str();
+  app.add_flag("--lockstep", lockstep, "sim: the simulator runs with --clock lockstep; advance it from this loop");
+  app.add_option("--lockstep-wait-ms", lockstep_wait_ms, "lockstep: longest wall-clock wait for a frame's observation")
+      ->capture_default_str();
+  app.add_flag("--exit-when-done", exit_when_done, "exit when the behaviour has ended (and, with sim, the outcome is known)");
+  app.add_flag("--status-line", status_line, "print a live status line (state, time, steps, distance)");
   app.add_option("--robot-description", description_file, "robot description YAML (default: built-in SURALP)");
   app.add_option("--run-log", run_log_file, "write every state change, decision and command as JSON lines here");
   app.add_option("--plots", plots_dir, "at the end write walking.png, gaze.png, pelvis_path.png into this folder");
@@ -51,6 +67,10 @@ int main(int argc, char** argv) {
 
   try {
     log::setup_logging("control_client", log_level, log_file);
+    const bool use_sim = robot_kind.rfind("sim://", 0) == 0;
+    if (!use_sim && robot_kind != "dry-run")
+      throw std::runtime_error("--robot: expected dry-run or sim://HOST:PORT, got '" + robot_kind + "'");
+    if (lockstep && !use_sim) throw std::runtime_error("--lockstep needs --robot sim://HOST:PORT");
     const control_client::ClientConfig config =
         config_file.empty() ? control_client::ClientConfig{} : control_client::load_client_config(config_file);
     config.validate(config_file.empty() ? "built-in configuration" : config_file);
@@ -63,69 +83,203 @@ int main(int argc, char** argv) {
       if (!run_log_stream) throw std::runtime_error("--run-log: cannot write " + run_log_file);
     }
     control_client::RunLog run_log(run_log_file.empty() ? nullptr : &run_log_stream);
+    net::asio::io_context io;
 
-    // --robot dry-run: the kinematic model stands in for the robot; every command is printed.
-    control_client::KinematicRobotOptions kinematic_options;  // one body step = two swings of T, then tau
-    kinematic_options.step_duration_s = 2.0 * config.walk.step_period_s;
-    kinematic_options.step_pause_s = config.walk.double_support_s;
-    control_client::KinematicRobot kinematic(description, kinematic_options);
-    control_client::DryRunRobot robot(kinematic, [](const std::string& line) { std::cout << "dry-run: " << line << std::endl; });
+    // The robot: a kinematic model behind the dry-run printer, or the simulator over TCP.
+    std::unique_ptr<control_client::KinematicRobot> kinematic;
+    std::unique_ptr<control_client::DryRunRobot> dry_run;
+    std::unique_ptr<control_client::SimRobot> sim;
+    std::function<void()> try_tick;  // lockstep: set below
+    bool awaiting_state = false;
+    if (use_sim) {
+      control_client::SimRobotOptions so;
+      so.client.server = net::parse_endpoint(robot_kind.substr(6), "--robot sim://");
+      sim = std::make_unique<control_client::SimRobot>(
+          io, so,
+          control_client::SimRobot::Handlers{[&](const control_client::RobotState&) {
+                                               awaiting_state = false;
+                                               if (try_tick) try_tick();
+                                             },
+                                             [&](const v1::SimOutcome& o) {
+                                               std::cout << "\nsimulator outcome: " << v1::SimOutcomeKind_Name(o.kind())
+                                                         << " at t=" << std::fixed << std::setprecision(2) << o.t_s()
+                                                         << " s: " << o.detail() << std::endl;
+                                             },
+                                             [&](bool connected) {
+                                               // The simulator greets its master with a RobotState:
+                                               // the first tick waits for it.
+                                               awaiting_state = connected;
+                                             }});
+    } else {
+      control_client::KinematicRobotOptions kinematic_options;  // one body step = two swings of T, then tau
+      kinematic_options.step_duration_s = 2.0 * config.walk.step_period_s;
+      kinematic_options.step_pause_s = config.walk.double_support_s;
+      kinematic = std::make_unique<control_client::KinematicRobot>(description, kinematic_options);
+      dry_run = std::make_unique<control_client::DryRunRobot>(
+          *kinematic, [](const std::string& line) { std::cout << "dry-run: " << line << std::endl; });
+    }
+    control_client::RobotInterface& robot =
+        use_sim ? static_cast<control_client::RobotInterface&>(*sim) : static_cast<control_client::RobotInterface&>(*dry_run);
     control_client::Behaviour behaviour(description, config, robot, &run_log);
 
+    // Progress: one line per state change, optionally a live status line.
+    const bool tty = isatty(STDOUT_FILENO) != 0;
+    control_client::BehaviourState reported = behaviour.state();
+    bool reported_once = false;
+    auto last_status = std::chrono::steady_clock::time_point{};
+    auto report_progress = [&] {
+      const auto rs = robot.read();
+      if (!reported_once || behaviour.state() != reported) {
+        reported = behaviour.state();
+        reported_once = true;
+        if (status_line && tty) std::cout << "\r\033[K";
+        std::cout << "[t=" << std::fixed << std::setprecision(2) << std::setw(6) << rs.t_s << " s] state "
+                  << control_client::to_string(reported) << (behaviour.reason().empty() ? "" : ": ") << behaviour.reason()
+                  << std::endl;
+        if (sim) sim->report_behaviour(control_client::to_string(reported), behaviour.reason(), behaviour.finished());
+      }
+      if (status_line && std::chrono::steady_clock::now() - last_status > std::chrono::milliseconds(250)) {
+        last_status = std::chrono::steady_clock::now();
+        std::string est = "-";
+        if (behaviour.X_WO_estimate()) {
+          const Vec3 d = behaviour.X_WO_estimate()->translation() - rs.X_WB.translation();
+          est = fmt::format("{:.2f} m", std::hypot(d.x(), d.y()));
+        }
+        const std::string line = fmt::format("t={:6.2f} s  {:<11}  steps {:3d}  pelvis ({:+.2f}, {:+.2f}) m  marker {}",
+                                             rs.t_s, control_client::to_string(behaviour.state()), rs.steps_done,
+                                             rs.X_WB.translation().x(), rs.X_WB.translation().y(), est);
+        if (tty) std::cout << "\r\033[K" << line << std::flush;
+        else std::cout << "status: " << line << "\n";
+      }
+    };
+
+    // The vision link: observations feed the behaviour (robot clock: the frame's simulator
+    // time when it has one, else the robot's time on arrival).
+    double last_obs_source_time = -1.0;
     control_client::VisionLinkOptions o;
     o.client.server = net::parse_endpoint(server, "--server");
     if (!token_file.empty()) o.auth_token = io::load_token_file(token_file);
     o.watchdog = std::chrono::milliseconds(watchdog_ms);
-    net::asio::io_context io;
     auto last_print = std::chrono::steady_clock::time_point{};
     control_client::VisionLink link(
         io, o,
         {[&](const v1::MarkerObservation& obs) {
            const auto now = std::chrono::steady_clock::now();
-           if (print_all || now - last_print >= std::chrono::duration<double>(print_every_s)) {
+           if (!quiet_observations &&
+               (print_all || now - last_print >= std::chrono::duration<double>(print_every_s))) {
              last_print = now;
              const double latency_ms = (net::wall_time_ns() - obs.capture_time_ns()) / 1e6;
+             if (status_line && tty) std::cout << "\r\033[K";
              std::cout << proto::describe(obs) << "  latency " << std::fixed << std::setprecision(1) << latency_ms
                        << " ms" << std::endl;
            }
-           if (obs.status() == v1::FOUND && obs.has_x_co())
-             behaviour.on_observation({robot.read().t_s, proto::from_proto(obs.x_co()), obs.frame_sequence()});
+           last_obs_source_time = std::max(last_obs_source_time, obs.source_time_s());
+           if (obs.status() == v1::FOUND && obs.has_x_co()) {
+             const double t = obs.source_time_s() > 0 ? obs.source_time_s() : robot.read().t_s;
+             behaviour.on_observation({t, proto::from_proto(obs.x_co()), obs.frame_sequence()});
+           }
+           if (try_tick) try_tick();
          },
          {}, {}, {}});
 
-    // Fixed-rate control tick (behaviour.tick_hz) on the io thread: no locking needed.
-    const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-        std::chrono::duration<double>(1.0 / config.behaviour.tick_hz));
-    const double dt = 1.0 / config.behaviour.tick_hz;
-    net::asio::steady_timer tick_timer(io);
-    auto next_tick = std::chrono::steady_clock::now() + period;
-    std::function<void()> arm_tick = [&] {
-      tick_timer.expires_at(next_tick);
-      tick_timer.async_wait([&](const boost::system::error_code& ec) {
-        if (ec) return;
-        kinematic.step(dt);
-        behaviour.tick(robot.read().t_s);
-        next_tick += period;
-        if (next_tick < std::chrono::steady_clock::now()) next_tick = std::chrono::steady_clock::now() + period;
-        arm_tick();
-      });
-    };
-
     net::asio::signal_set signals(io, SIGINT, SIGTERM);
-    net::asio::steady_timer stop_timer(io);
+    net::asio::steady_timer stop_timer(io), tick_timer(io), lockstep_timer(io), done_timer(io);
+    bool stopping = false;
     auto shutdown = [&](const std::string& why) {
+      if (stopping) return;
+      stopping = true;
+      if (status_line && tty) std::cout << "\n";
       const auto& s = link.stats();
       log::info("shutting down ({}): {} observations ({} found), {} invalid dropped, {} watchdog trips, {} connections",
                 why, s.observations, s.found, s.invalid, s.watchdog_trips, s.connections);
-      log::info("behaviour ended in {} ({}); {} steps commanded, {} robot commands, {} run-log lines",
+      log::info("behaviour ended in {} ({}); {} steps commanded, {} run-log lines",
                 control_client::to_string(behaviour.state()), behaviour.reason(), behaviour.steps_commanded(),
-                robot.commands(), run_log.lines());
+                run_log.lines());
       signals.cancel();
       stop_timer.cancel();
       tick_timer.cancel();
+      lockstep_timer.cancel();
+      done_timer.cancel();
       link.stop();
+      if (sim) sim->stop();
       io.stop();
     };
+    // --exit-when-done: the behaviour ended (and the simulator's verdict arrived, or 3 s passed).
+    bool done_armed = false;
+    auto check_done = [&] {
+      if (!exit_when_done || !behaviour.finished() || stopping) return;
+      if (!sim || sim->outcome()) return shutdown("behaviour ended");
+      if (!done_armed) {
+        done_armed = true;
+        done_timer.expires_after(std::chrono::seconds(3));
+        done_timer.async_wait([&](const boost::system::error_code& ec) {
+          if (!ec) shutdown("behaviour ended (no verdict from the simulator)");
+        });
+      }
+    };
+
+    const double dt = 1.0 / config.behaviour.tick_hz;
+    const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(dt));
+    auto next_tick = std::chrono::steady_clock::now();
+    std::function<void()> arm_tick;
+    double last_tick_t = -1.0;
+    bool wait_armed = false, wait_expired = false;  // lockstep: waiting for a frame's observation
+    if (lockstep) {
+      // Tick when the state has arrived and the newest frame's observation too (or waited long enough).
+      try_tick = [&] {
+        log::trace("lockstep: try_tick awaiting_state {} connected {} has_state {} frame {:.3f} obs {:.3f}", awaiting_state,
+                   sim->connected(), sim->has_state(), sim->last_frame_time_s(), last_obs_source_time);
+        if (stopping || awaiting_state || !sim->connected()) return;
+        if (sim->has_state() && link.connected() && sim->last_frame_time_s() > 0 &&
+            sim->last_frame_time_s() > last_obs_source_time + 1e-9 &&
+            !wait_expired) {
+          if (!wait_armed) {
+            wait_armed = true;
+            lockstep_timer.expires_after(std::chrono::milliseconds(lockstep_wait_ms));
+            lockstep_timer.async_wait([&](const boost::system::error_code& ec) {
+              if (ec) return;
+              log::debug("lockstep: no observation of the frame at t={:.3f} s within {} ms; ticking without it",
+                         sim->last_frame_time_s(), lockstep_wait_ms);
+              wait_expired = true;
+              try_tick();
+            });
+          }
+          return;
+        }
+        wait_armed = false;
+        wait_expired = false;
+        lockstep_timer.cancel();
+        if (sim->has_state()) {
+          behaviour.tick(sim->read().t_s);
+          report_progress();
+          check_done();
+          if (stopping) return;
+        }
+        awaiting_state = sim->advance(dt);
+      };
+    } else {
+      // Fixed-rate control tick (behaviour.tick_hz) on the io thread: no locking needed.
+      next_tick = std::chrono::steady_clock::now() + period;
+      arm_tick = [&] {
+        tick_timer.expires_at(next_tick);
+        tick_timer.async_wait([&](const boost::system::error_code& ec) {
+          if (ec) return;
+          if (kinematic) kinematic->step(dt);
+          const double t = robot.read().t_s;
+          if ((!sim || sim->has_state()) && t > last_tick_t) {  // the simulator's state moves on at its own rate
+            last_tick_t = t;
+            behaviour.tick(t);
+            report_progress();
+            check_done();
+          }
+          next_tick += period;
+          if (next_tick < std::chrono::steady_clock::now()) next_tick = std::chrono::steady_clock::now() + period;
+          arm_tick();
+        });
+      };
+      arm_tick();
+    }
+
     signals.async_wait([&](const boost::system::error_code& ec, int sig) {
       if (!ec) shutdown(sig == SIGINT ? "SIGINT" : "SIGTERM");
     });
@@ -136,12 +290,13 @@ int main(int argc, char** argv) {
       });
     }
     link.start();
-    arm_tick();
+    if (sim) sim->start();
     io.run();
     if (!plots_dir.empty())
       for (const auto& f : control_client::write_run_plots(plots_dir, behaviour.trace(), config, description,
                                                            behaviour.X_WO_estimate()))
         log::info("plot written: {}", f);
+    if (sim) return sim->outcome() && sim->outcome()->kind() == v1::OUTCOME_GRASPED ? 0 : 4;
     return link.stats().observations > 0 ? 0 : 3;
   } catch (const std::exception& e) {
     std::cerr << "control_client: error: " << e.what() << "\n";

@@ -89,6 +89,7 @@ asio::awaitable<void> Server::accept_loop() {
       log::info("client {} disconnected: {} (sent {} frames, {} replaced)", s->peer(), reason,
                 s->stats().frames_sent, s->stats().frames_replaced);
       sessions_.erase(s);
+      if (s->ready() && handlers_.on_client_closed) handlers_.on_client_closed(s, reason);
     };
     auto session = Session::create(std::move(socket), hello_, options_.session, std::move(h));
     log::debug("client {} accepted, waiting for Hello", session->peer());

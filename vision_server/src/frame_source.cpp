@@ -12,6 +12,7 @@
 
 #include "vgrasp/net/session.hpp"
 #include "vgrasp/vision/renderer.hpp"
+#include "vgrasp/vision_server/sim_source.hpp"
 #include "vgrasp/vision_server/synthetic_scene.hpp"
 
 namespace vgrasp::vision_server {
@@ -166,7 +167,9 @@ std::unique_ptr<FrameSource> open_source(const std::string& spec, const SourceOp
     if (!cap.isOpened()) throw std::runtime_error("--source " + spec + ": camera " + std::to_string(index) + " cannot be opened");
     return std::make_unique<VideoSource>(spec, std::move(cap), 0.0, false, true);
   }
-  throw std::runtime_error("--source '" + spec + "': expected synthetic, video:PATH, images:GLOB or camera:INDEX");
+  if (starts("sim://")) return open_sim_source(spec, o);
+  throw std::runtime_error("--source '" + spec +
+                           "': expected synthetic, video:PATH, images:GLOB, camera:INDEX or sim://HOST:PORT");
 }
 
 }  // namespace vgrasp::vision_server

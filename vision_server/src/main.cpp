@@ -1,5 +1,6 @@
 // vision_server: grabs frames, finds the marker, streams observations over TCP.
 #include <csignal>
+#include <filesystem>
 #include <iostream>
 
 #include <CLI/CLI.hpp>
@@ -38,7 +39,8 @@ int main(int argc, char** argv) {
   int heartbeat_ms = 1000;
   std::size_t max_message_bytes = o.server.session.max_message_bytes;
   o.server.port = 7450;
-  app.add_option("--source", o.source, "synthetic | video:PATH | images:GLOB | camera:INDEX")->capture_default_str();
+  app.add_option("--source", o.source, "synthetic | video:PATH | images:GLOB | camera:INDEX | sim://HOST:PORT")
+      ->capture_default_str();
   app.add_option("--calib", o.calibration_path, "camera calibration, OpenCV FileStorage YAML");
   app.add_flag("--scale-calibration", o.scale_calibration,
                "accept frames of another resolution with the same aspect ratio by scaling the intrinsics");
@@ -58,6 +60,8 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"fast", "thesis"}))
       ->capture_default_str();
   app.add_flag("--show", o.show, "show the frames with the detection drawn on them; left click picks the target");
+  app.add_option("--annotate", o.annotate_dir, "write annotated frames (detection drawn) as JPEGs into this folder");
+  app.add_option("--annotate-every", o.annotate_every, "annotate every N-th frame")->capture_default_str();
   bool no_adapt = false;
   app.add_flag("--no-adapt", no_adapt, "after a pick, do not follow slow illumination changes");
   app.add_option("--name", o.name, "name sent in Hello")->capture_default_str();
@@ -75,6 +79,7 @@ int main(int argc, char** argv) {
     if (!hsv.empty()) o.initial_range = parse_hsv(hsv);
     if (!pick.empty()) o.pick_first_frame = parse_uv(pick);
     o.thesis_pipeline = pipeline == "thesis";
+    if (!o.annotate_dir.empty()) std::filesystem::create_directories(o.annotate_dir);
     if (o.show && !std::getenv("DISPLAY") && !std::getenv("WAYLAND_DISPLAY") && !std::getenv("QT_QPA_PLATFORM"))
       throw std::runtime_error("--show needs a display: DISPLAY is not set");
     if (!token_file.empty()) o.server.session.required_token = io::load_token_file(token_file);

@@ -2,6 +2,7 @@
 
 #include <opencv2/calib3d.hpp>
 #include <opencv2/highgui.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "vgrasp/io/calibration_yaml.hpp"
@@ -9,6 +10,32 @@
 #include "vgrasp/proto/convert.hpp"
 
 namespace vgrasp::vision_server {
+
+void draw_detection(cv::Mat& canvas, const vision::CameraIntrinsics& cam, const vision::MarkerDetection& d,
+                    double side_m) {
+  if (d.found) {
+    std::vector<cv::Point> outline;
+    for (const auto& c : d.corners_px)
+      outline.emplace_back(static_cast<int>(std::lround(c.x())), static_cast<int>(std::lround(c.y())));
+    cv::polylines(canvas, outline, true, {0, 255, 255}, 1, cv::LINE_AA);
+    for (int i = 0; i < 4; ++i) {
+      const cv::Point2d p(d.corners_px[i].x(), d.corners_px[i].y());
+      cv::circle(canvas, p, 4, {0, 255, 255}, 1, cv::LINE_AA);
+      cv::putText(canvas, std::to_string(i + 1), p + cv::Point2d(5, -5), cv::FONT_HERSHEY_SIMPLEX, 0.5, {0, 255, 255}, 1,
+                  cv::LINE_AA);
+    }
+    const Eigen::AngleAxisd aa(d.X_CO.linear());
+    const Vec3 r = aa.axis() * aa.angle();
+    cv::drawFrameAxes(canvas, cv::Mat(cam.K_cv()), cam.distortion_cv(), cv::Vec3d(r.x(), r.y(), r.z()),
+                      cv::Vec3d(d.X_CO.translation().x(), d.X_CO.translation().y(), d.X_CO.translation().z()),
+                      static_cast<float>(side_m));
+    const Vec3 t = d.X_CO.translation();
+    cv::putText(canvas, fmt::format("FOUND  X_CO t = [{:.3f}, {:.3f}, {:.3f}] m", t.x(), t.y(), t.z()), {10, 20},
+                cv::FONT_HERSHEY_SIMPLEX, 0.5, {0, 255, 0}, 1, cv::LINE_AA);
+  } else {
+    cv::putText(canvas, "LOST: " + d.lost_reason, {10, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {0, 0, 255}, 1, cv::LINE_AA);
+  }
+}
 
 namespace {
 
@@ -29,22 +56,7 @@ class OperatorWindow {
   }
   void show(const cv::Mat& bgr, const vision::CameraIntrinsics& cam, const vision::MarkerDetection& d, double side_m) {
     bgr.copyTo(canvas_);
-    if (d.found) {
-      for (int i = 0; i < 4; ++i) {
-        const cv::Point2d p(d.corners_px[i].x(), d.corners_px[i].y());
-        cv::circle(canvas_, p, 4, {0, 255, 255}, 1, cv::LINE_AA);
-        cv::putText(canvas_, std::to_string(i + 1), p + cv::Point2d(5, -5), cv::FONT_HERSHEY_SIMPLEX, 0.5,
-                    {0, 255, 255}, 1, cv::LINE_AA);
-      }
-      const Eigen::AngleAxisd aa(d.X_CO.linear());
-      const Vec3 r = aa.axis() * aa.angle();
-      cv::drawFrameAxes(canvas_, cv::Mat(cam.K_cv()), cam.distortion_cv(), cv::Vec3d(r.x(), r.y(), r.z()),
-                        cv::Vec3d(d.X_CO.translation().x(), d.X_CO.translation().y(), d.X_CO.translation().z()),
-                        static_cast<float>(side_m));
-    } else {
-      cv::putText(canvas_, "LOST: " + d.lost_reason, {10, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {0, 0, 255}, 1,
-                  cv::LINE_AA);
-    }
+    draw_detection(canvas_, cam, d, side_m);
     cv::imshow(name_, canvas_);
     cv::waitKey(1);
   }
@@ -90,6 +102,7 @@ VisionServer::VisionServer(asio::io_context& io, VisionServerOptions options)
 VisionServer::~VisionServer() {
   *alive_ = false;
   stopping_ = true;
+  source_->interrupt();
   if (pipeline_.joinable()) pipeline_.join();
 }
 
@@ -102,6 +115,7 @@ void VisionServer::start() {
 
 void VisionServer::stop() {
   stopping_ = true;
+  source_->interrupt();
   if (pipeline_.joinable()) pipeline_.join();
   server_.stop();
 }
@@ -294,11 +308,20 @@ void VisionServer::pipeline_loop() {
       }
     }
     if (display) display->show(frame->bgr, camera, d, options_.marker_side_m);
+    if (!options_.annotate_dir.empty() && (seq - 1) % std::max<std::uint64_t>(1, options_.annotate_every) == 0) {
+      cv::Mat canvas = frame->bgr.clone();
+      draw_detection(canvas, camera, d, options_.marker_side_m);
+      cv::putText(canvas, fmt::format("frame {}  t = {:.2f} s", seq, frame->source_time_s), {10, canvas.rows - 10},
+                  cv::FONT_HERSHEY_SIMPLEX, 0.5, {255, 255, 255}, 1, cv::LINE_AA);
+      const std::string path = fmt::format("{}/frame_{:06d}.jpg", options_.annotate_dir, seq);
+      if (!cv::imwrite(path, canvas)) warnings.warn("annotate", "cannot write " + path);
+    }
     v1::Envelope e;
     auto* obs = e.mutable_marker_observation();
     proto::to_proto(d, options_.marker_side_m, *obs);
     obs->set_frame_sequence(seq);
     obs->set_capture_time_ns(frame->capture_time_ns);
+    obs->set_source_time_s(frame->source_time_s);
     obs->set_camera_frame_id(camera.frame_id);
     obs->set_publish_time_ns(net::wall_time_ns());
     ++stats_.frames;

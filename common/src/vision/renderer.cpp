@@ -174,40 +174,46 @@ cv::Mat render_quads(const CameraIntrinsics& cam, std::vector<Quad>& quads, cons
   const int W = cam.width, H = cam.height, gw = W + 1;
   for (auto& q : quads) compute_bbox(cam, q);
 
-  // Pass 1 (quad-major, like a rasteriser): nearest hit per pixel-corner ray within each quad's bbox.
+  // Pass 1 (quad-major within each grid row, like a rasteriser): nearest hit per
+  // pixel-corner ray within each quad's bbox. Rows are independent (parallel, and the
+  // result does not depend on the split).
   const size_t ng = ws.rays.size();
   ws.best_t.assign(ng, 1e30);
   ws.best_q.assign(ng, -1);
-  for (size_t k = 0; k < quads.size(); ++k) {
-    const Quad& q = quads[k];
-    for (int j = q.v0; j <= q.v1; ++j)
-      for (int i = q.u0; i <= q.u1; ++i) {
-        const size_t g = static_cast<size_t>(j) * gw + i;
-        const Vec2& ry = ws.rays[g];
-        const Vec3 r(ry.x(), ry.y(), 1.0);
-        const double den = q.n.dot(r);
-        if (std::abs(den) < 1e-15) continue;
-        const double t = q.n_p0 / den;
-        if (t <= 1e-6 || t >= ws.best_t[g]) continue;
-        const Vec3 d = t * r - q.p0;
-        const double a = d.dot(q.ea) * q.inv_la2;
-        if (a < 0 || a > 1) continue;
-        const double b = d.dot(q.eb) * q.inv_lb2;
-        if (b < 0 || b > 1) continue;
-        ws.best_t[g] = t;
-        ws.best_q[g] = static_cast<int>(k);
+  cv::parallel_for_(cv::Range(0, H + 1), [&](const cv::Range& rows) {
+    for (int j = rows.start; j < rows.end; ++j)
+      for (size_t k = 0; k < quads.size(); ++k) {
+        const Quad& q = quads[k];
+        if (j < q.v0 || j > q.v1) continue;
+        for (int i = q.u0; i <= q.u1; ++i) {
+          const size_t g = static_cast<size_t>(j) * gw + i;
+          const Vec2& ry = ws.rays[g];
+          const Vec3 r(ry.x(), ry.y(), 1.0);
+          const double den = q.n.dot(r);
+          if (std::abs(den) < 1e-15) continue;
+          const double t = q.n_p0 / den;
+          if (t <= 1e-6 || t >= ws.best_t[g]) continue;
+          const Vec3 d = t * r - q.p0;
+          const double a = d.dot(q.ea) * q.inv_la2;
+          if (a < 0 || a > 1) continue;
+          const double b = d.dot(q.eb) * q.inv_lb2;
+          if (b < 0 || b > 1) continue;
+          ws.best_t[g] = t;
+          ws.best_q[g] = static_cast<int>(k);
+        }
       }
-  }
+  });
   // Pass 2: surface id and colour of each corner ray (re-trace against the winner only).
-  for (size_t g = 0; g < ng; ++g) {
-    const int k = ws.best_q[g];
-    const Quad* qp = k >= 0 ? &quads[static_cast<size_t>(k)] : nullptr;
-    const Hit h = qp ? trace(&qp, 1, ws.rays[g], bg) : Hit{-1, bg};
-    ws.ids[g] = h.id;
-    ws.colours[g] = h.colour;
-  }
-  std::vector<const Quad*> active;
-  active.reserve(quads.size());
+  cv::parallel_for_(cv::Range(0, static_cast<int>(ng)), [&](const cv::Range& r) {
+    for (int gi = r.start; gi < r.end; ++gi) {
+      const size_t g = static_cast<size_t>(gi);
+      const int k = ws.best_q[g];
+      const Quad* qp = k >= 0 ? &quads[static_cast<size_t>(k)] : nullptr;
+      const Hit h = qp ? trace(&qp, 1, ws.rays[g], bg) : Hit{-1, bg};
+      ws.ids[g] = h.id;
+      ws.colours[g] = h.colour;
+    }
+  });
   ws.accum.create(H, W, CV_32FC3);
   // N² samples on a rank-1 lattice: every sample has a distinct x and a distinct y offset,
   // so even axis-aligned edges are quantised to 1/N² of a pixel (not 1/N).
@@ -215,35 +221,50 @@ cv::Mat render_quads(const CameraIntrinsics& cam, std::vector<Quad>& quads, cons
   const double inv_ns = 1.0 / ns;
   int lattice = std::max(1, static_cast<int>(std::lround(0.618034 * ns)));
   while (std::gcd(lattice, ns) != 1) ++lattice;
-  for (int y = 0; y < H; ++y) {
-    auto* out = ws.accum.ptr<cv::Vec3f>(y);
-    for (int x = 0; x < W; ++x) {
-      const size_t g00 = static_cast<size_t>(y) * gw + x, g10 = g00 + 1, g01 = g00 + gw, g11 = g01 + 1;
-      const int id = ws.ids[g00];
-      if (ws.ids[g10] == id && ws.ids[g01] == id && ws.ids[g11] == id) {
-        out[x] = ws.colours[g00];
-        continue;
+  cv::parallel_for_(cv::Range(0, H), [&](const cv::Range& rows) {
+    std::vector<const Quad*> active;
+    active.reserve(quads.size());
+    for (int y = rows.start; y < rows.end; ++y) {
+      auto* out = ws.accum.ptr<cv::Vec3f>(y);
+      for (int x = 0; x < W; ++x) {
+        const size_t g00 = static_cast<size_t>(y) * gw + x, g10 = g00 + 1, g01 = g00 + gw, g11 = g01 + 1;
+        const int id = ws.ids[g00];
+        if (ws.ids[g10] == id && ws.ids[g01] == id && ws.ids[g11] == id) {
+          out[x] = ws.colours[g00];
+          continue;
+        }
+        // Edge pixel: area sampling, rays interpolated bilinearly across the pixel.
+        active.clear();
+        for (const auto& q : quads)
+          if (x >= q.u0 - 1 && x <= q.u1 + 1 && y >= q.v0 - 1 && y <= q.v1 + 1) active.push_back(&q);
+        const Vec2 &r00 = ws.rays[g00], &r10 = ws.rays[g10], &r01 = ws.rays[g01], &r11 = ws.rays[g11];
+        cv::Vec3f sum(0, 0, 0);
+        for (int k = 0; k < ns; ++k) {
+          const double fx = (k + 0.5) * inv_ns, fy = (((k * lattice) % ns) + 0.5) * inv_ns;
+          const Vec2 left = r00 + (r01 - r00) * fy, right = r10 + (r11 - r10) * fy;
+          sum += trace(active.data(), static_cast<int>(active.size()), left + (right - left) * fx, bg).colour;
+        }
+        out[x] = sum * static_cast<float>(inv_ns);
       }
-      // Edge pixel: area sampling, rays interpolated bilinearly across the pixel.
-      active.clear();
-      for (const auto& q : quads)
-        if (x >= q.u0 - 1 && x <= q.u1 + 1 && y >= q.v0 - 1 && y <= q.v1 + 1) active.push_back(&q);
-      const Vec2 &r00 = ws.rays[g00], &r10 = ws.rays[g10], &r01 = ws.rays[g01], &r11 = ws.rays[g11];
-      cv::Vec3f sum(0, 0, 0);
-      for (int k = 0; k < ns; ++k) {
-        const double fx = (k + 0.5) * inv_ns, fy = (((k * lattice) % ns) + 0.5) * inv_ns;
-        const Vec2 left = r00 + (r01 - r00) * fy, right = r10 + (r11 - r10) * fy;
-        sum += trace(active.data(), static_cast<int>(active.size()), left + (right - left) * fx, bg).colour;
-      }
-      out[x] = sum * static_cast<float>(inv_ns);
     }
-  }
+  });
 
   const cv::Scalar gains(opt.exposure_gain * opt.white_balance_bgr.x(), opt.exposure_gain * opt.white_balance_bgr.y(),
                          opt.exposure_gain * opt.white_balance_bgr.z());
   cv::multiply(ws.accum, gains, ws.accum);
   if (opt.blur_sigma_px > 0) cv::GaussianBlur(ws.accum, ws.accum, cv::Size(0, 0), opt.blur_sigma_px);
-  if (opt.noise_sigma > 0) {
+  if (opt.noise_sigma > 0 && opt.fast_noise) {
+    // One N(0, 1) field per workspace, read at a seeded offset and scaled.
+    constexpr int kMargin = 64;
+    if (ws.noise_field.rows != H + kMargin || ws.noise_field.cols != W + kMargin) {
+      ws.noise_field.create(H + kMargin, W + kMargin, CV_32FC3);
+      cv::RNG field_rng(0x5eed);
+      field_rng.fill(ws.noise_field, cv::RNG::NORMAL, 0.0, 1.0);
+    }
+    std::mt19937_64 offset_rng(opt.seed * 2654435761ULL + 12345);
+    const int dx = static_cast<int>(offset_rng() % kMargin), dy = static_cast<int>(offset_rng() % kMargin);
+    cv::scaleAdd(ws.noise_field(cv::Rect(dx, dy, W, H)), opt.noise_sigma, ws.accum, ws.accum);
+  } else if (opt.noise_sigma > 0) {
     ws.noise.create(H, W, CV_32FC3);
     cv::RNG rng(opt.seed * 2654435761ULL + 12345);
     rng.fill(ws.noise, cv::RNG::NORMAL, 0.0, opt.noise_sigma);
@@ -272,7 +293,8 @@ RenderResult render_marker_scene(const CameraIntrinsics& cam, const MarkerScene&
     throw std::invalid_argument("render_marker_scene: need marker_side_m > 0 and a box at least as large, got side " +
                                 std::to_string(scene.marker_side_m) + " m, box " + std::to_string(scene.box_size_m.x()) +
                                 " x " + std::to_string(scene.box_size_m.y()) + " m");
-  if (!is_valid_pose(scene.X_CO)) throw std::invalid_argument("render_marker_scene: X_CO is not a valid rigid transform");
+  if (!is_valid_pose(scene.X_CO) || !is_valid_pose(scene.X_OE))
+    throw std::invalid_argument("render_marker_scene: X_CO or X_OE is not a valid rigid transform");
   const double s = scene.marker_side_m, bw = scene.box_size_m.x(), bh = scene.box_size_m.y(), bd = scene.box_size_m.z();
   const Vec3 white{225, 225, 222};
   std::vector<SceneQuad> sq;
@@ -294,19 +316,20 @@ RenderResult render_marker_scene(const CameraIntrinsics& cam, const MarkerScene&
   sq.push_back(box_face(Vec3(x0, y1, zf), Vec3(bw, 0, 0), Vec3(0, 0, zb - zf), white * 0.97));  // top
   sq.push_back(box_face(Vec3(x0, y0, zf), Vec3(0, bh, 0), Vec3(0, 0, zb - zf), white * 0.95));  // left
   sq.push_back(box_face(Vec3(x1, y0, zf), Vec3(0, bh, 0), Vec3(0, 0, zb - zf), white * 0.95));  // right
+  const std::size_t first_environment_quad = sq.size();
   if (scene.environment) {
     // Table top at the box's bottom, extending behind and beside the box (front edge flush with the face).
     // Table and floor are one-sided (seen from above only): views from below see no floor.
     sq.push_back(box_face(Vec3(-0.7, y0, -0.9), Vec3(0, 0, 0.9), Vec3(1.4, 0, 0), Vec3(70, 110, 150)));
     sq.back().one_sided = true;
-    sq.push_back(box_face(Vec3(-6, y0 - 0.75, -1.5), Vec3(0, 0, 12), Vec3(12, 0, 0), Vec3(105, 108, 115)));  // floor
+    sq.push_back(box_face(Vec3(-6, y0 - scene.table_height_m, -1.5), Vec3(0, 0, 12), Vec3(12, 0, 0), Vec3(105, 108, 115)));  // floor
     sq.back().one_sided = true;
-    sq.push_back(box_face(Vec3(-6, y0 - 0.75, -1.5), Vec3(12, 0, 0), Vec3(0, 5, 0), Vec3(175, 182, 186)));   // wall
+    sq.push_back(box_face(Vec3(-6, y0 - scene.table_height_m, -1.5), Vec3(12, 0, 0), Vec3(0, 5, 0), Vec3(175, 182, 186)));   // wall
   }
   std::mt19937_64 rng(scene.clutter_seed);
   std::uniform_real_distribution<double> U(0, 1);
   auto add_object = [&](double x, double z_front, double w, double h, const Vec3& bgr, bool on_wall) {
-    const double yb = on_wall ? y0 - 0.75 + 0.6 + U(rng) * 1.2 : y0;
+    const double yb = on_wall ? y0 - scene.table_height_m + 0.6 + U(rng) * 1.2 : y0;
     sq.push_back(box_face(Vec3(x, yb, z_front), Vec3(w, 0, 0), Vec3(0, h, 0), bgr));
     if (!on_wall) sq.push_back(box_face(Vec3(x, yb + h, z_front), Vec3(w, 0, 0), Vec3(0, 0, -w), bgr * 0.9));
   };
@@ -324,6 +347,13 @@ RenderResult render_marker_scene(const CameraIntrinsics& cam, const MarkerScene&
       const double sz = s * (0.25 + 0.4 * U(rng));  // smaller than the target
       const double x = (U(rng) < 0.5 ? -0.6 : 0.2) + U(rng) * 0.35, z = wall ? -1.498 : -(0.25 + U(rng) * 0.5);
       add_object(x, z, sz, sz, scene.marker_bgr, wall);
+    }
+  }
+  if (!scene.X_OE.isApprox(Pose::Identity())) {  // the box was moved off its place (e.g. lifted)
+    for (std::size_t k = first_environment_quad; k < sq.size(); ++k) {
+      sq[k].p0 = scene.X_OE * sq[k].p0;
+      sq[k].ea = scene.X_OE.linear() * sq[k].ea;
+      sq[k].eb = scene.X_OE.linear() * sq[k].eb;
     }
   }
   for (const auto& q : scene.extra_quads_O) sq.push_back(q);

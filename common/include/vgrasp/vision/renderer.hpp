@@ -49,6 +49,10 @@ struct RenderOptions {
   Vec3 white_balance_bgr{1, 1, 1};
   int supersample = 8;           ///< N×N samples in edge pixels (1..16)
   std::uint64_t seed = 1;        ///< noise seed
+  /// Noise from one precomputed N(0, 1) field per workspace read at a seeded offset (each
+  /// frame's noise is a shifted copy of the same field): about 10x cheaper, for the
+  /// simulator. Off: an independent field per seed.
+  bool fast_noise = false;
 };
 
 struct MarkerScene {
@@ -61,6 +65,13 @@ struct MarkerScene {
   double texture_side_m = 0;
   Vec3 box_size_m{0.20, 0.22, 0.20};  ///< width (x_O), height (y_O), depth (-z_O)
   bool environment = true;           ///< table, floor, wall
+  /// Table top (= the box's bottom face) above the floor. The table spans x_O in
+  /// [-0.7, 0.7] and z_O in [-0.9, 0] (front edge flush with the marked face); the wall
+  /// is the plane z_O = -1.5.
+  double table_height_m = 0.75;
+  /// The environment (table, floor, wall, clutter) in O: identity while the box stands on
+  /// the table; the simulator sets it when the box is lifted or moved.
+  Pose X_OE = Pose::Identity();
   bool clutter = true;               ///< non-red objects on the table and wall
   bool red_clutter = false;          ///< red objects smaller than the target
   std::uint64_t clutter_seed = 7;
@@ -88,14 +99,15 @@ struct ChessboardRender {
   bool all_corners_in_image = false;
 };
 
-/// Caches the per-camera ray grid and frame buffers between renders (not thread-safe).
+/// Caches the per-camera ray grid and frame buffers between renders (not thread-safe: one
+/// workspace per thread; a render itself uses cv::parallel_for_).
 struct RenderWorkspace {
   CameraIntrinsics cam;              ///< camera the ray grid was built for
   std::vector<Vec2> rays;            ///< (w+1)×(h+1) normalised rays at pixel corners
   std::vector<int> ids, best_q;
   std::vector<double> best_t;
   std::vector<cv::Vec3f> colours;
-  cv::Mat accum, noise;
+  cv::Mat accum, noise, noise_field;
   bool ready = false;
 };
 

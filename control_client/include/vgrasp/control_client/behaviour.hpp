@@ -107,6 +107,7 @@ class Behaviour {
   StepPlan plan_step(const Pose& X_BO) const;
   Pose face_pose(const Pose& X_BO) const;
   bool arm_at(const RobotState& rs, const Vec6d& q) const;
+  std::vector<Vec6d> straight_line_path(const Pose& X_from, const Pose& X_to, const Vec6d& q_from, const Vec6d& q_to) const;
   nlohmann::json base(const char* type) const;
   nlohmann::json merged(const char* type, const nlohmann::json& extra) const;
 
@@ -135,6 +136,8 @@ class Behaviour {
   // Grasp.
   std::optional<control::GraspDecision> decision_;
   int reach_phase_ = 0;               ///< 0 pre-grasp, 1 grasp
+  std::vector<Vec6d> approach_path_;  ///< REACH phase 1 and LIFT: joint waypoints on a straight line
+  std::size_t approach_index_ = 0;
   Vec6d q_lift_ = Vec6d::Zero();
   bool lift_ok_ = false;
   bool closed_commanded_ = false;

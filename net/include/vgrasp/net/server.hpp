@@ -26,6 +26,7 @@ class Server {
   struct Handlers {
     std::function<void(const Session::Ptr&)> on_client_ready;
     std::function<void(const Session::Ptr&, const v1::Envelope&)> on_client_message;
+    std::function<void(const Session::Ptr&, const std::string& reason)> on_client_closed;  ///< after on_client_ready only
   };
 
   /// Binds and listens; throws std::runtime_error naming the address on failure.

@@ -17,6 +17,7 @@ namespace vgrasp::vision_server {
 struct Frame {
   cv::Mat bgr;                     ///< CV_8UC3
   std::int64_t capture_time_ns = 0;  ///< wall clock, Unix epoch
+  double source_time_s = 0.0;      ///< on the source's own clock (simulator seconds), 0 if none
 };
 
 class FrameSource {
@@ -27,15 +28,19 @@ class FrameSource {
   /// The calibration this source brings with it, if any.
   virtual std::optional<vision::CameraIntrinsics> own_calibration() const { return std::nullopt; }
   virtual std::string name() const = 0;
+  /// Makes a blocked next() return nullopt soon (called from another thread at shutdown).
+  virtual void interrupt() {}
 };
 
 struct SourceOptions {
   double fps = 30.0;       ///< pacing for synthetic / files; 0 = as fast as possible
   bool loop = false;       ///< restart video / image sequence at the end
   std::uint64_t seed = 1;  ///< synthetic noise
+  double connect_timeout_s = 10.0;  ///< sim://: wait this long for the simulator's CameraInfo
 };
 
-/// Opens "synthetic", "video:PATH", "images:GLOB" or "camera:INDEX".
+/// Opens "synthetic", "video:PATH", "images:GLOB", "camera:INDEX" or "sim://HOST:PORT"
+/// (robot_sim's head camera over TCP, sim_source.hpp).
 /// Throws std::runtime_error naming the source when it cannot be opened.
 std::unique_ptr<FrameSource> open_source(const std::string& spec, const SourceOptions& options);
 

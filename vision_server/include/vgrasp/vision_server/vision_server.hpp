@@ -39,7 +39,14 @@ struct VisionServerOptions {
   vision::MarkerDetectorConfig detector; ///< hsv and marker side are taken from the fields above
   std::uint64_t max_frames = 0;          ///< 0 = until the source ends or stop()
   bool show = false;                     ///< --show: operator window (needs a display); click = pick
+  std::string annotate_dir;              ///< --annotate DIR: every annotate_every-th frame as JPEG, detection drawn
+  std::uint64_t annotate_every = 3;
 };
+
+/// Draws the detection on `canvas` (BGR): outline, labelled corners, the object frame
+/// (axes of length side_m) and the pose, or the reason the marker was lost (Fig. 6.1).
+void draw_detection(cv::Mat& canvas, const vision::CameraIntrinsics& cam, const vision::MarkerDetection& d,
+                    double side_m);
 
 struct VisionServerStats {
   std::atomic<std::uint64_t> frames{0};

@@ -1,0 +1,172 @@
+#include "vgrasp/proto/robot_convert.hpp"
+
+#include <cmath>
+#include <sstream>
+
+#include "vgrasp/proto/convert.hpp"
+
+namespace vgrasp::proto {
+
+namespace {
+
+constexpr double kMaxAngle = 2 * M_PI;
+constexpr double kMaxRate = 20.0;
+constexpr int kMaxSteps = 64;
+
+template <class Repeated>
+void check_values(std::ostringstream& err, const char* field, const Repeated& v, int count, double max_abs) {
+  if (v.size() != count) {
+    err << field << ": expected " << count << " values, got " << v.size() << "; ";
+    return;
+  }
+  for (int i = 0; i < v.size(); ++i)
+    if (!std::isfinite(v[i]) || std::abs(v[i]) > max_abs) {
+      err << field << "[" << i << "]: expected a finite value within +-" << max_abs << ", got " << v[i] << "; ";
+      return;
+    }
+}
+
+std::string join(const std::ostringstream& s) {
+  std::string out = s.str();
+  if (out.size() >= 2) out.resize(out.size() - 2);
+  return out;
+}
+
+std::string validate_step(const v1::WalkStep& s) {
+  std::ostringstream err;
+  if (!std::isfinite(s.length_m()) || s.length_m() < 0 || s.length_m() > 0.5)
+    err << "length_m: expected 0..0.5, got " << s.length_m() << "; ";
+  if (std::isnan(s.turn_radius_m()) || std::abs(s.turn_radius_m()) < 0.05)
+    err << "turn_radius_m: expected |r_c| >= 0.05 or +-inf, got " << s.turn_radius_m() << "; ";
+  return join(err);
+}
+
+}  // namespace
+
+std::string validate(const v1::RobotCommand& c) {
+  std::ostringstream err;
+  switch (c.command_case()) {
+    case v1::RobotCommand::kNeck:
+      check_values(err, "neck.q_rad", c.neck().q_rad(), 2, kMaxAngle);
+      check_values(err, "neck.qd_rad_s", c.neck().qd_rad_s(), 2, kMaxRate);
+      break;
+    case v1::RobotCommand::kArm:
+      check_values(err, "arm.q_rad", c.arm().q_rad(), 6, kMaxAngle);
+      break;
+    case v1::RobotCommand::kGripper:
+      if (!std::isfinite(c.gripper().opening_m()) || c.gripper().opening_m() < 0 || c.gripper().opening_m() > 0.5)
+        err << "gripper.opening_m: expected 0..0.5, got " << c.gripper().opening_m() << "; ";
+      break;
+    case v1::RobotCommand::kSteps:
+      if (c.steps().steps_size() > kMaxSteps)
+        err << "steps: expected at most " << kMaxSteps << " steps, got " << c.steps().steps_size() << "; ";
+      else
+        for (int i = 0; i < c.steps().steps_size(); ++i) {
+          const std::string p = validate_step(c.steps().steps(i));
+          if (!p.empty()) {
+            err << "steps[" << i << "]." << p << "; ";
+            break;
+          }
+        }
+      break;
+    case v1::RobotCommand::kStopWalking:
+      break;
+    case v1::RobotCommand::COMMAND_NOT_SET:
+      err << "command: not set; ";
+      break;
+  }
+  return join(err);
+}
+
+std::string validate(const v1::RobotState& s) {
+  std::ostringstream err;
+  if (!std::isfinite(s.t_s()) || s.t_s() < 0) err << "t_s: expected a finite time >= 0, got " << s.t_s() << "; ";
+  check_values(err, "q_neck_rad", s.q_neck_rad(), 2, kMaxAngle);
+  check_values(err, "qd_neck_rad_s", s.qd_neck_rad_s(), 2, kMaxRate);
+  check_values(err, "q_arm_rad", s.q_arm_rad(), 6, kMaxAngle);
+  if (!std::isfinite(s.gripper_opening_m()) || s.gripper_opening_m() < 0 || s.gripper_opening_m() > 0.5)
+    err << "gripper_opening_m: expected 0..0.5, got " << s.gripper_opening_m() << "; ";
+  if (!s.has_x_wb()) err << "X_WB: missing; ";
+  else if (const std::string p = validate_pose(s.x_wb()); !p.empty()) err << "X_WB." << p << "; ";
+  else if (s.x_wb().translation_m().x() * s.x_wb().translation_m().x() +
+               s.x_wb().translation_m().y() * s.x_wb().translation_m().y() > 1e6)
+    err << "X_WB.translation_m: more than 1 km from the origin; ";
+  return join(err);
+}
+
+std::string validate(const v1::SimCameraFrame& f) {
+  std::ostringstream err;
+  if (f.width_px() < 1 || f.width_px() > 8192 || f.height_px() < 1 || f.height_px() > 8192)
+    err << "width_px/height_px: expected 1..8192, got " << f.width_px() << "x" << f.height_px() << "; ";
+  else if (f.bgr8().size() != static_cast<std::size_t>(f.width_px()) * f.height_px() * 3)
+    err << "bgr8: expected " << static_cast<std::size_t>(f.width_px()) * f.height_px() * 3 << " bytes for "
+        << f.width_px() << "x" << f.height_px() << " BGR, got " << f.bgr8().size() << "; ";
+  if (!std::isfinite(f.sim_time_s()) || f.sim_time_s() < 0) err << "sim_time_s: expected >= 0, got " << f.sim_time_s() << "; ";
+  return join(err);
+}
+
+std::string validate(const v1::SimAdvance& a) {
+  if (!std::isfinite(a.dt_s()) || a.dt_s() <= 0 || a.dt_s() > 0.1)
+    return "dt_s: expected 0 < dt_s <= 0.1, got " + std::to_string(a.dt_s());
+  return "";
+}
+
+v1::SupportPhase to_proto(control::SupportPhase p) {
+  switch (p) {
+    case control::SupportPhase::kLeftSupport: return v1::LEFT_SUPPORT;
+    case control::SupportPhase::kRightSupport: return v1::RIGHT_SUPPORT;
+    default: return v1::DOUBLE_SUPPORT;
+  }
+}
+
+control::SupportPhase from_proto(v1::SupportPhase p) {
+  switch (p) {
+    case v1::LEFT_SUPPORT: return control::SupportPhase::kLeftSupport;
+    case v1::RIGHT_SUPPORT: return control::SupportPhase::kRightSupport;
+    default: return control::SupportPhase::kDouble;
+  }
+}
+
+void to_proto(const control::RobotState& s, v1::RobotState& out) {
+  out.set_t_s(s.t_s);
+  out.clear_q_neck_rad();
+  out.clear_qd_neck_rad_s();
+  out.clear_q_arm_rad();
+  for (int i = 0; i < 2; ++i) {
+    out.add_q_neck_rad(s.q_neck[i]);
+    out.add_qd_neck_rad_s(s.qd_neck[i]);
+  }
+  for (int i = 0; i < 6; ++i) out.add_q_arm_rad(s.q_arm[i]);
+  out.set_gripper_opening_m(s.gripper_opening_m);
+  to_proto(s.X_WB, *out.mutable_x_wb());
+  out.set_phase(to_proto(s.phase));
+  out.set_standing_still(s.standing_still);
+  out.set_steps_done(s.steps_done);
+  out.set_steps_queued(static_cast<std::uint32_t>(std::max(0, s.steps_queued)));
+}
+
+control::RobotState from_proto(const v1::RobotState& s) {
+  control::RobotState r;
+  r.t_s = s.t_s();
+  for (int i = 0; i < 2; ++i) {
+    r.q_neck[i] = s.q_neck_rad(i);
+    r.qd_neck[i] = s.qd_neck_rad_s(i);
+  }
+  for (int i = 0; i < 6; ++i) r.q_arm[i] = s.q_arm_rad(i);
+  r.gripper_opening_m = s.gripper_opening_m();
+  r.X_WB = from_proto(s.x_wb());
+  r.phase = from_proto(s.phase());
+  r.standing_still = s.standing_still();
+  r.steps_done = s.steps_done();
+  r.steps_queued = static_cast<int>(s.steps_queued());
+  return r;
+}
+
+void to_proto(const control::StepCommand& s, v1::WalkStep& out) {
+  out.set_length_m(s.length_m);
+  out.set_turn_radius_m(s.turn_radius_m);
+}
+
+control::StepCommand from_proto(const v1::WalkStep& s) { return {s.length_m(), s.turn_radius_m()}; }
+
+}  // namespace vgrasp::proto
