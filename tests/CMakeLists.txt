@@ -20,8 +20,8 @@ if(NOT VGRASP_COMMON_ONLY AND EXISTS /usr/bin/python3)
   add_test(NAME python_example_client
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/python_client_test.sh $<TARGET_FILE:vision_server> ${PROJECT_BINARY_DIR}/proto/python)
   set_tests_properties(python_example_client PROPERTIES LABELS integration TIMEOUT 60)
-  # The README's first command in its issue-2 form: two processes on loopback.
-  add_test(NAME demo_two_processes COMMAND ${PROJECT_SOURCE_DIR}/scripts/demo 2)
+  # The issue-2 streaming demo: two processes on loopback.
+  add_test(NAME demo_two_processes COMMAND ${PROJECT_SOURCE_DIR}/scripts/demo-stream 2)
   set_tests_properties(demo_two_processes PROPERTIES LABELS integration TIMEOUT 120
     ENVIRONMENT "BUILD_DIR=${PROJECT_BINARY_DIR}" RUN_SERIAL TRUE)
 endif()
