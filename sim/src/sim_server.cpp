@@ -201,7 +201,7 @@ void SimServer::advance(double dt) {
     left -= h;
     if (world_.camera_due()) {
       if (cameras_.empty()) {
-        world_.render_camera();  // keeps the frame schedule; nobody to send it to
+        world_.skip_camera_frame();  // nobody to send it to
         continue;
       }
       CameraImage img = world_.render_camera();

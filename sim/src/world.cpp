@@ -138,8 +138,8 @@ Pose World::X_WC() const {
   return rs.X_WB * X_B_osc * control::camera_in_pelvis(description_, rs.q_neck[0], rs.q_neck[1]);
 }
 
-bool World::point_in_box(const Vec3& p_W, double inflate_m) const {
-  const Vec3 p = X_WK().inverse() * p_W;  // box centre frame, axes of O
+bool World::point_in_box(const Pose& X_KW, const Vec3& p_W, double inflate_m) const {
+  const Vec3 p = X_KW * p_W;  // box centre frame, axes of O
   return std::abs(p.x()) < 0.5 * config_.box_width_m + inflate_m &&
          std::abs(p.y()) < 0.5 * config_.box_height_m + inflate_m && std::abs(p.z()) < 0.5 * config_.box_depth_m + inflate_m;
 }
@@ -166,6 +166,7 @@ std::optional<std::string> World::arm_collision(const control::RobotState& rs) c
   for (int i = 0; i <= f.n; ++i) pts.push_back(rs.X_WB * f.X_Bi[i].translation());
   const Vec3 p_W_tool = rs.X_WB * f.X_BT.translation();
   const Pose X_OW = X_WO0_.inverse();
+  const Pose X_KW = X_WK().inverse();
   const double r = config_.arm_radius_m;
   // Links from the shoulder to the wrist: neither the table top nor the box.
   for (std::size_t k = 0; k + 1 < pts.size(); ++k) {
@@ -179,9 +180,9 @@ std::optional<std::string> World::arm_collision(const control::RobotState& rs) c
           p_O.y() < y_top + r && p_O.y() > y_top - kTableTopThickness - r)
         return "arm link " + std::to_string(k + 1) + " hit the table";
       // The fingers (the last finger_length_m before the gripper point) may surround the box.
-      if ((p_W - p_W_tool).norm() >= config_.finger_length_m && point_in_box(p_W, r * 0.5))
+      if ((p_W - p_W_tool).norm() >= config_.finger_length_m && point_in_box(X_KW, p_W, r * 0.5))
       {
-        const Vec3 p_K = X_WK().inverse() * p_W;
+        const Vec3 p_K = X_KW * p_W;
         return "arm link " + std::to_string(k + 1) + " hit the box (at " + num(p_K.x() * 100, 1) + ", " +
                num(p_K.y() * 100, 1) + ", " + num(p_K.z() * 100, 1) + " cm in the box frame, " +
                num((p_W - p_W_tool).norm() * 100, 1) + " cm from the gripper point)";
@@ -189,8 +190,8 @@ std::optional<std::string> World::arm_collision(const control::RobotState& rs) c
     }
   }
   // The gripper: its point may be inside the box only with the fingers open around it.
-  if (!attached_ && point_in_box(p_W_tool, -0.005)) {
-    const Pose X_KG = X_WK().inverse() * (rs.X_WB * f.X_BT);
+  if (!attached_ && point_in_box(X_KW, p_W_tool, -0.005)) {
+    const Pose X_KG = X_KW * (rs.X_WB * f.X_BT);
     const double across = std::abs(X_KG.linear().col(1).x());
     if (across < std::cos(25.0 * M_PI / 180.0) || rs.gripper_opening_m + 1e-4 < config_.box_width_m / std::max(across, 0.9))
       return "the gripper hit the box (fingers not around it)";
@@ -298,12 +299,17 @@ void World::report_behaviour(const std::string& state, const std::string& reason
   }
 }
 
+void World::skip_camera_frame() {
+  ++frame_sequence_;
+  next_frame_t_ += 1.0 / config_.camera_fps;
+  if (next_frame_t_ <= time()) next_frame_t_ = time() + 1.0 / config_.camera_fps;  // fell behind: from now on
+}
+
 CameraImage World::render_camera() {
   CameraImage img;
   img.t_s = time();
-  img.sequence = ++frame_sequence_;
-  next_frame_t_ += 1.0 / config_.camera_fps;
-  if (next_frame_t_ <= img.t_s) next_frame_t_ = img.t_s + 1.0 / config_.camera_fps;  // fell behind: from now on
+  skip_camera_frame();
+  img.sequence = frame_sequence_;
   img.X_CO = X_WC().inverse() * X_WO();
   scene_.X_CO = img.X_CO;
   render_.seed = config_.seed * 1000003ULL + img.sequence;

@@ -131,6 +131,8 @@ class World {
   /// the next one at 1 / camera_fps.
   bool camera_due() const { return time() + 1e-9 >= next_frame_t_; }
   CameraImage render_camera();
+  /// Schedules the next frame without rendering this one (nobody is looking).
+  void skip_camera_frame();
 
   /// The control client's behaviour state (via the bridge): a final state decides the
   /// outcome ("DONE" is judged against what really happened).
@@ -157,7 +159,7 @@ class World {
   void event(const std::string& kind, const std::string& detail);
   double contact_opening(const control::RobotState& rs);
   std::optional<std::string> arm_collision(const control::RobotState& rs) const;
-  bool point_in_box(const Vec3& p_W, double inflate_m) const;
+  bool point_in_box(const Pose& X_KW, const Vec3& p_W, double inflate_m) const;
 
   control::RobotDescription description_;
   WorldConfig config_;

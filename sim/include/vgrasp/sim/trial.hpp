@@ -1,0 +1,46 @@
+#pragma once
+// One closed-loop trial in one process, in the fast deterministic mode: the simulator's
+// World, the vision server's detector (vision::detect_marker on the rendered frame, the
+// observation through its wire form and the control client's validation), and the control
+// client's Behaviour driving World::robot() — the same components robot_sim,
+// vision_server and control_client run in the demo, wired by function calls instead of
+// sockets. The clock advances with the control loop (100 Hz); a run is a deterministic
+// function of its TrialSpec.
+//
+// Perception kPerfect replaces the camera by the ground truth X_CO whenever the marker is
+// inside the image (same rate): the "oracle" run that tells whether a placement can be
+// brought into the arm's workspace by this robot's walking at all.
+
+#include <cstdint>
+#include <string>
+
+#include "vgrasp/control_client/client_config.hpp"
+#include "vgrasp/sim/world.hpp"
+
+namespace vgrasp::sim {
+
+enum class Perception { kCamera, kPerfect };
+
+struct TrialSpec {
+  WorldConfig world;
+  control_client::ClientConfig client;
+  Perception perception = Perception::kCamera;
+};
+
+struct TrialResult {
+  Outcome outcome;
+  std::string final_state;        ///< the behaviour's last state
+  bool behaviour_claimed_grasp = false;  ///< behaviour ended in DONE
+  double sim_time_s = 0.0;
+  double wall_time_s = 0.0;
+  std::uint64_t frames = 0, frames_found = 0;
+};
+
+/// Runs until the judge decides (the behaviour's final state, a collision, or the world's
+/// time limit). Throws std::invalid_argument for invalid configurations.
+TrialResult run_trial(const control::RobotDescription& description, const TrialSpec& spec);
+
+/// Wilson score interval for k successes out of n at 95 %.
+std::pair<double, double> wilson_interval(std::uint64_t k, std::uint64_t n);
+
+}  // namespace vgrasp::sim

@@ -1,0 +1,89 @@
+#include "vgrasp/sim/trial.hpp"
+
+#include <chrono>
+#include <cmath>
+
+#include "vgrasp/control_client/behaviour.hpp"
+#include "vgrasp/proto/convert.hpp"
+#include "vgrasp/vision/marker_detector.hpp"
+#include "vgrasp/vision/projection.hpp"
+
+namespace vgrasp::sim {
+
+std::pair<double, double> wilson_interval(std::uint64_t k, std::uint64_t n) {
+  if (n == 0) return {0.0, 1.0};
+  const double z = 1.959964, p = static_cast<double>(k) / static_cast<double>(n), nn = static_cast<double>(n);
+  const double centre = (p + z * z / (2 * nn)) / (1 + z * z / nn);
+  const double half = z * std::sqrt(p * (1 - p) / nn + z * z / (4 * nn * nn)) / (1 + z * z / nn);
+  return {std::max(0.0, centre - half), std::min(1.0, centre + half)};
+}
+
+TrialResult run_trial(const control::RobotDescription& description, const TrialSpec& spec) {
+  const auto wall0 = std::chrono::steady_clock::now();
+  WorldConfig wc = spec.world;
+  wc.step_period_s = spec.client.walk.step_period_s;  // the robot walks as the client plans
+  wc.double_support_s = spec.client.walk.double_support_s;
+  World world(description, wc);
+  control_client::Behaviour behaviour(description, spec.client, world.robot());
+
+  vision::MarkerDetectorConfig detector;
+  detector.marker_side_m = wc.marker_side_m;
+  vision::MarkerWorkspace workspace;
+  vision::MarkerDetection detection;
+  const vision::CameraIntrinsics& camera = wc.camera;
+
+  TrialResult r;
+  const double dt = 1.0 / spec.client.behaviour.tick_hz;
+  std::string reported;
+  std::uint64_t sequence = 0;
+  while (!world.outcome()) {
+    world.step(dt);
+    if (world.camera_due()) {
+      ++r.frames;
+      if (spec.perception == Perception::kPerfect) {
+        // Ground truth whenever the marker would be in the image; no rendering.
+        const Pose X_CO = world.X_WC().inverse() * world.X_WO();
+        const Vec3 p = X_CO.translation();
+        bool visible = p.z() > 0.1 && X_CO.linear().col(2).dot(-p) > 0;
+        if (visible)
+          for (const auto& c : vision::marker_corners_O(wc.marker_side_m)) {
+            const Vec2 uv = vision::project_point_px(camera, X_CO * c);
+            visible = visible && uv.x() >= 0 && uv.y() >= 0 && uv.x() <= camera.width - 1 && uv.y() <= camera.height - 1;
+          }
+        world.skip_camera_frame();
+        if (visible) {
+          ++r.frames_found;
+          behaviour.on_observation({world.time(), X_CO, ++sequence});
+        }
+      } else {
+        const CameraImage img = world.render_camera();
+        vision::detect_marker(img.bgr, camera, detector, workspace, detection);
+        // The observation's wire form and the control client's check, as over TCP.
+        v1::MarkerObservation obs;
+        proto::to_proto(detection, wc.marker_side_m, obs);
+        obs.set_frame_sequence(++sequence);
+        obs.set_capture_time_ns(1);
+        obs.set_publish_time_ns(1);
+        obs.set_source_time_s(img.t_s);
+        if (obs.status() == v1::FOUND && proto::validate(obs).empty()) {
+          ++r.frames_found;
+          behaviour.on_observation({img.t_s, proto::from_proto(obs.x_co()), sequence});
+        }
+      }
+    }
+    behaviour.tick(world.time());
+    const std::string state = control_client::to_string(behaviour.state());
+    if (state != reported) {
+      reported = state;
+      world.report_behaviour(state, behaviour.reason(), behaviour.finished());
+    }
+  }
+  r.outcome = *world.outcome();
+  r.final_state = control_client::to_string(behaviour.state());
+  r.behaviour_claimed_grasp = behaviour.state() == control_client::BehaviourState::kDone;
+  r.sim_time_s = world.time();
+  r.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  return r;
+}
+
+}  // namespace vgrasp::sim

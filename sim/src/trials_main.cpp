@@ -1,0 +1,282 @@
+// sim_trials: N seeded random placements of the box (distance 0.5-2.5 m, bearing +-40 deg,
+// box yaw +-30 deg, lighting and noise varied), each run in the fast deterministic mode
+// (trial.hpp) with the camera, and once more with perfect perception to decide whether the
+// placement is feasible at all (the oracle grasps it). Prints a progress bar, writes one
+// JSON line per run (trials.jsonl), a summary (summary.txt, summary.json) and a map of the
+// outcomes over the placements (map.png) into --out.
+#include <algorithm>
+#include <atomic>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <mutex>
+#include <random>
+#include <sstream>
+#include <thread>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "vgrasp/control/kinematics.hpp"
+#include "vgrasp/io/log.hpp"
+#include "vgrasp/sim/trial.hpp"
+
+using namespace vgrasp;
+using nlohmann::json;
+
+namespace {
+
+struct Job {
+  int index = 0;
+  control_client::WalkMode mode = control_client::WalkMode::kSingleStep;
+  sim::WorldConfig world;
+};
+
+struct Done {
+  Job job;
+  sim::TrialResult oracle, camera;
+};
+
+sim::WorldConfig random_world(std::uint64_t seed, int index, double camera_fps) {
+  std::mt19937_64 rng(seed * 1000003ULL + static_cast<std::uint64_t>(index));
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  sim::WorldConfig w;
+  w.placement.distance_m = 0.5 + 2.0 * U(rng);
+  w.placement.bearing_rad = control::deg2rad(-40.0 + 80.0 * U(rng));
+  w.placement.yaw_rad = control::deg2rad(-30.0 + 60.0 * U(rng));
+  w.noise_sigma = 1.0 + 3.0 * U(rng);
+  w.exposure_gain = 0.7 + 0.6 * U(rng);
+  w.exposure_drift = 0.1 * U(rng);
+  w.blur_sigma_px = 0.4 + 0.6 * U(rng);
+  w.camera_fps = camera_fps;
+  w.seed = seed * 7919ULL + static_cast<std::uint64_t>(index);
+  return w;
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+cv::Scalar colour_of(sim::OutcomeKind k) {
+  switch (k) {
+    case sim::OutcomeKind::kGrasped: return {60, 170, 40};
+    case sim::OutcomeKind::kUnreachable: return {200, 130, 40};
+    case sim::OutcomeKind::kLostTarget: return {180, 60, 160};
+    case sim::OutcomeKind::kCollision: return {30, 30, 220};
+    case sim::OutcomeKind::kTimeout: return {0, 140, 240};
+    default: return {40, 40, 40};
+  }
+}
+
+void draw_map(const std::string& path, const std::vector<Done>& done, const std::vector<control_client::WalkMode>& modes) {
+  const int panel = 520, margin = 40;
+  cv::Mat img(panel + 2 * margin + 60, static_cast<int>(modes.size()) * (panel + margin) + margin, CV_8UC3,
+              cv::Scalar(255, 255, 255));
+  // World x (forward) up the image, y (left) to the left; 0..2.7 m forward, +-1.8 m sideways.
+  const double scale = panel / 2.8;
+  for (std::size_t m = 0; m < modes.size(); ++m) {
+    const int ox = margin + static_cast<int>(m) * (panel + margin) + panel / 2, oy = margin + panel - 10;
+    auto px = [&](double x, double y) { return cv::Point(ox - static_cast<int>(y * scale), oy - static_cast<int>(x * scale)); };
+    cv::rectangle(img, {ox - panel / 2, margin}, {ox + panel / 2, margin + panel}, {200, 200, 200});
+    for (double r = 0.5; r <= 2.51; r += 0.5) cv::circle(img, px(0, 0), static_cast<int>(r * scale), {225, 225, 225}, 1, cv::LINE_AA);
+    for (double b : {-40.0, 40.0}) {
+      const double a = control::deg2rad(b);
+      cv::line(img, px(0, 0), px(2.6 * std::cos(a), 2.6 * std::sin(a)), {225, 225, 225}, 1, cv::LINE_AA);
+    }
+    cv::circle(img, px(0, 0), 6, {0, 0, 0}, cv::FILLED);
+    cv::putText(img, std::string(control_client::to_string(modes[m])) + " walking", {ox - panel / 2 + 5, margin - 10},
+                cv::FONT_HERSHEY_SIMPLEX, 0.55, {0, 0, 0}, 1, cv::LINE_AA);
+    for (const auto& d : done) {
+      if (d.job.mode != modes[m]) continue;
+      const auto& pl = d.job.world.placement;
+      const cv::Point p = px(pl.distance_m * std::cos(pl.bearing_rad), pl.distance_m * std::sin(pl.bearing_rad));
+      const bool feasible = d.oracle.outcome.success();
+      cv::circle(img, p, 5, colour_of(d.camera.outcome.kind), feasible ? cv::FILLED : 2, cv::LINE_AA);
+    }
+  }
+  int x = margin;
+  const int y = margin + panel + 40;
+  for (auto k : {sim::OutcomeKind::kGrasped, sim::OutcomeKind::kUnreachable, sim::OutcomeKind::kLostTarget,
+                 sim::OutcomeKind::kCollision, sim::OutcomeKind::kTimeout, sim::OutcomeKind::kFailed}) {
+    cv::circle(img, {x + 5, y - 5}, 5, colour_of(k), cv::FILLED, cv::LINE_AA);
+    cv::putText(img, sim::to_string(k), {x + 15, y}, cv::FONT_HERSHEY_SIMPLEX, 0.45, {0, 0, 0}, 1, cv::LINE_AA);
+    x += 130;
+  }
+  cv::putText(img, "filled: feasible (perfect-perception run grasps); ring: infeasible; robot at the black dot, x forward up",
+              {margin, y + 25}, cv::FONT_HERSHEY_SIMPLEX, 0.42, {0, 0, 0}, 1, cv::LINE_AA);
+  if (!cv::imwrite(path, img)) throw std::runtime_error("cannot write " + path);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"vgrasp sim_trials: seeded random placements in the fast mode, with a summary and a map"};
+  int n = 200, jobs = 1;
+  std::uint64_t seed = 1;
+  std::string mode = "both", out = "reports/trials";
+  double camera_fps = 10.0;
+  app.add_option("N", n, "number of placements")->capture_default_str()->check(CLI::Range(1, 100000));
+  app.add_option("--mode", mode, "single_step | continuous | both")
+      ->check(CLI::IsMember({"single_step", "continuous", "both"}))
+      ->capture_default_str();
+  app.add_option("--seed", seed, "placement seed")->capture_default_str();
+  app.add_option("--jobs", jobs, "trials run in parallel (threads)")->capture_default_str()->check(CLI::Range(1, 64));
+  app.add_option("--camera-fps", camera_fps, "simulated camera rate")->capture_default_str();
+  app.add_option("--out", out, "output folder")->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+
+  try {
+    log::setup_logging("sim_trials", "warn");  // the behaviour logs every decision at info
+    std::filesystem::create_directories(out);
+    std::vector<control_client::WalkMode> modes;
+    if (mode != "continuous") modes.push_back(control_client::WalkMode::kSingleStep);
+    if (mode != "single_step") modes.push_back(control_client::WalkMode::kContinuous);
+    std::vector<Job> work;
+    for (int i = 0; i < n; ++i)
+      for (auto m : modes) work.push_back({i, m, random_world(seed, i, camera_fps)});
+
+    const auto description = control::suralp_description();
+    std::vector<Done> done(work.size());
+    std::atomic<std::size_t> next{0}, finished{0};
+    std::mutex m;
+    std::string first_error;
+    auto worker = [&] {
+      for (std::size_t k; (k = next.fetch_add(1)) < work.size();) {
+        try {
+          sim::TrialSpec spec;
+          spec.world = work[k].world;
+          spec.client.walk.mode = work[k].mode;
+          spec.perception = sim::Perception::kPerfect;
+          done[k].oracle = sim::run_trial(description, spec);
+          spec.perception = sim::Perception::kCamera;
+          done[k].camera = sim::run_trial(description, spec);
+          done[k].job = work[k];
+        } catch (const std::exception& e) {
+          std::lock_guard lock(m);
+          if (first_error.empty()) first_error = "trial " + std::to_string(work[k].index) + ": " + e.what();
+        }
+        ++finished;
+      }
+    };
+    const auto t0 = std::chrono::steady_clock::now();
+    std::vector<std::thread> threads;
+    for (int j = 0; j < jobs; ++j) threads.emplace_back(worker);
+    while (finished < work.size()) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+      const std::size_t f = finished;
+      const int width = 40, filled = static_cast<int>(width * f / work.size());
+      const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      std::cerr << "\r[" << std::string(filled, '#') << std::string(width - filled, '.') << "] " << f << "/" << work.size()
+                << "  " << std::fixed << std::setprecision(0) << el << " s" << std::flush;
+    }
+    for (auto& t : threads) t.join();
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::cerr << "\n";
+    if (!first_error.empty()) throw std::runtime_error(first_error);
+
+    std::ofstream lines(std::filesystem::path(out) / "trials.jsonl");
+    for (const auto& d : done) {
+      const auto& pl = d.job.world.placement;
+      lines << json{{"placement", d.job.index},
+                    {"mode", control_client::to_string(d.job.mode)},
+                    {"distance_m", pl.distance_m},
+                    {"bearing_deg", control::rad2deg(pl.bearing_rad)},
+                    {"yaw_deg", control::rad2deg(pl.yaw_rad)},
+                    {"noise_sigma", d.job.world.noise_sigma},
+                    {"exposure_gain", d.job.world.exposure_gain},
+                    {"feasible", d.oracle.outcome.success()},
+                    {"oracle_outcome", sim::to_string(d.oracle.outcome.kind)},
+                    {"outcome", sim::to_string(d.camera.outcome.kind)},
+                    {"detail", d.camera.outcome.detail},
+                    {"final_state", d.camera.final_state},
+                    {"claimed_grasp", d.camera.behaviour_claimed_grasp},
+                    {"t_s", d.camera.outcome.t_s},
+                    {"steps", d.camera.outcome.steps},
+                    {"grasp_error_m", d.camera.outcome.grasp_error_m},
+                    {"final_distance_m", d.camera.outcome.final_distance_m},
+                    {"frames", d.camera.frames},
+                    {"frames_found", d.camera.frames_found},
+                    {"wall_s", d.camera.wall_time_s}}
+                   .dump()
+            << "\n";
+    }
+
+    std::ostringstream summary;
+    json js;
+    summary << "sim_trials: " << n << " placements, seed " << seed << ", camera " << camera_fps << " Hz, " << jobs
+            << " thread(s), " << std::fixed << std::setprecision(1) << wall << " s wall\n";
+    for (auto md : modes) {
+      std::uint64_t feasible = 0, ok = 0, infeasible = 0, clean = 0, false_claims = 0;
+      std::map<std::string, int> counts, infeasible_counts;
+      std::vector<double> t_grasp, steps;
+      double sim_s = 0, wall_s = 0;
+      for (const auto& d : done) {
+        if (d.job.mode != md) continue;
+        const auto& c = d.camera;
+        ++counts[sim::to_string(c.outcome.kind)];
+        sim_s += c.sim_time_s;
+        wall_s += c.wall_time_s;
+        if (c.behaviour_claimed_grasp && !c.outcome.success()) ++false_claims;
+        if (c.outcome.success()) {
+          t_grasp.push_back(c.outcome.t_s);
+          steps.push_back(static_cast<double>(c.outcome.steps));
+        }
+        if (d.oracle.outcome.success()) {
+          ++feasible;
+          if (c.outcome.success()) ++ok;
+        } else {
+          ++infeasible;
+          ++infeasible_counts[sim::to_string(c.outcome.kind)];
+          if (c.outcome.kind == sim::OutcomeKind::kUnreachable || c.outcome.kind == sim::OutcomeKind::kLostTarget) ++clean;
+        }
+      }
+      const auto [lo, hi] = sim::wilson_interval(ok, feasible);
+      const double rate = feasible ? static_cast<double>(ok) / feasible : 0.0;
+      summary << "\n" << control_client::to_string(md) << " walking\n"
+              << "  success over feasible placements: " << ok << "/" << feasible << " = " << std::setprecision(1)
+              << 100 * rate << " % (95 % interval " << 100 * lo << "-" << 100 * hi << " %)\n"
+              << "  infeasible placements: " << infeasible << ", ended cleanly (unreachable/lost): " << clean << "\n"
+              << "  grasps claimed by the behaviour but not judged: " << false_claims << "\n"
+              << "  median time to grasp " << std::setprecision(1) << median(t_grasp) << " s, median steps "
+              << std::setprecision(0) << median(steps) << "\n"
+              << "  fast mode: " << std::setprecision(1) << sim_s << " s simulated in " << wall_s << " s of run time = "
+              << (wall_s > 0 ? sim_s / wall_s : 0) << "x real time per trial\n"
+              << "  outcomes:";
+      for (const auto& [k, v] : counts) summary << " " << k << " " << v;
+      summary << "\n  outcomes of infeasible placements:";
+      for (const auto& [k, v] : infeasible_counts) summary << " " << k << " " << v;
+      summary << "\n";
+      js[control_client::to_string(md)] = json{{"feasible", feasible},
+                                               {"grasped_feasible", ok},
+                                               {"success_rate", rate},
+                                               {"ci95", {lo, hi}},
+                                               {"infeasible", infeasible},
+                                               {"infeasible_clean", clean},
+                                               {"false_grasp_claims", false_claims},
+                                               {"median_time_to_grasp_s", median(t_grasp)},
+                                               {"median_steps", median(steps)},
+                                               {"realtime_factor", wall_s > 0 ? sim_s / wall_s : 0},
+                                               {"outcomes", counts}};
+    }
+    js["placements"] = n;
+    js["seed"] = seed;
+    js["camera_fps"] = camera_fps;
+    js["wall_s"] = wall;
+    std::cout << summary.str();
+    std::ofstream(std::filesystem::path(out) / "summary.txt") << summary.str();
+    std::ofstream(std::filesystem::path(out) / "summary.json") << js.dump(2) << "\n";
+    draw_map((std::filesystem::path(out) / "map.png").string(), done, modes);
+    std::cout << "\nwritten: " << out << "/trials.jsonl, summary.txt, summary.json, map.png\n";
+    return 0;
+  } catch (const std::exception& e) {
+    std::cerr << "sim_trials: error: " << e.what() << "\n";
+    return 2;
+  }
+}
