@@ -37,6 +37,7 @@ int main(int argc, char** argv) {
   app.add_option("--yaw-deg", yaw_deg, "box turned about the vertical from facing the start, degrees")->capture_default_str();
   app.add_option("--seed", world.seed, "noise, clutter and lighting seed")->capture_default_str();
   app.add_option("--camera-fps", world.camera_fps, "camera rate in simulator time")->capture_default_str();
+  app.add_option("--table-height", world.table_height_m, "table top above the floor, m")->capture_default_str();
   app.add_option("--noise", world.noise_sigma, "image noise sigma, grey levels")->capture_default_str();
   app.add_option("--exposure", world.exposure_gain, "exposure gain")->capture_default_str();
   app.add_option("--head-oscillation-deg", head_osc_deg, "head roll amplitude while stepping (pitch half of it)")

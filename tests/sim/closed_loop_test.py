@@ -1,0 +1,143 @@
+#!/usr/bin/env python3
+"""Closed loop with three processes on loopback: robot_sim (lockstep clock), vision_server
+--source sim://, control_client --robot sim:// --lockstep. Scenarios:
+  easy         a fixed easy placement: the simulator's judge says GRASPED, both exit 0
+  unreachable  the box on a table too high for the arm: the behaviour ends UNREACHABLE
+               standing in front of it, the judge agrees, the gripper never closed
+  kill_vision  the vision server is killed (SIGKILL) while the robot walks (continuous
+               walking, steps queued ahead): no step starts
+               later than the behaviour's freshness limit after the simulator saw the camera
+               client go, the step in progress finishes, and the run ends cleanly (LOST)
+Usage: closed_loop_test.py BUILD_DIR SCENARIO
+"""
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+FRESHNESS_S = 0.3  # behaviour.freshness_s of the default configuration
+TICK_S = 0.01
+
+
+def fail(msg):
+    print("FAIL: " + msg)
+    sys.exit(1)
+
+
+def wait_port(log_path, proc, name, timeout=20.0):
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        if proc.poll() is not None:
+            fail(f"{name} exited early with {proc.returncode}; log:\n" + open(log_path).read())
+        m = re.search(r"listening on [0-9.]+:([0-9]+)", open(log_path).read())
+        if m:
+            return int(m.group(1))
+        time.sleep(0.05)
+    fail(f"{name} did not start listening")
+
+
+def events(path):
+    if not os.path.exists(path):
+        return []
+    with open(path) as f:
+        return [json.loads(line) for line in f if line.strip()]
+
+
+def main():
+    build, scenario = sys.argv[1], sys.argv[2]
+    work = tempfile.mkdtemp(prefix=f"vgrasp-closed-loop-{scenario}-")
+    sim_args = {"easy": ["--distance", "1.0", "--bearing-deg", "10"],
+                "unreachable": ["--distance", "1.0", "--bearing-deg", "0", "--table-height", "1.05"],
+                "kill_vision": ["--distance", "2.0", "--bearing-deg", "0"]}[scenario]
+    ev_path = os.path.join(work, "events.jsonl")
+    logs = {n: open(os.path.join(work, n + ".log"), "w") for n in ("sim", "vision", "client")}
+    sim = subprocess.Popen([f"{build}/sim/robot_sim", "--clock", "lockstep", "--port", "0", "--event-log", ev_path,
+                            "--report", work, "--exit-on-outcome", "--linger", "0.5", "--time-limit", "120"] + sim_args,
+                           stdout=logs["sim"], stderr=subprocess.STDOUT)
+    procs = [sim]
+    try:
+        sim_port = wait_port(os.path.join(work, "sim.log"), sim, "robot_sim")
+        vision = subprocess.Popen([f"{build}/vision_server/vision_server", "--source", f"sim://127.0.0.1:{sim_port}",
+                                   "--port", "0", "--marker-side", "0.05"], stdout=logs["vision"], stderr=subprocess.STDOUT)
+        procs.append(vision)
+        vision_port = wait_port(os.path.join(work, "vision.log"), vision, "vision_server")
+        # kill_vision walks continuously: two steps queued at a time, so only the behaviour's
+        # freshness check (not the lack of a new plan) can stop the robot.
+        config = os.path.join(work, "client.yaml")
+        with open(config, "w") as f:
+            f.write("walking:\n  mode: %s\n" % ("continuous" if scenario == "kill_vision" else "single_step"))
+        client = subprocess.Popen([f"{build}/control_client/control_client", "--config", config,
+                                   "--server", f"127.0.0.1:{vision_port}",
+                                   "--robot", f"sim://127.0.0.1:{sim_port}", "--lockstep", "--exit-when-done",
+                                   "--quiet-observations", "--run-log", os.path.join(work, "run_log.jsonl")],
+                                  stdout=logs["client"], stderr=subprocess.STDOUT)
+        procs.append(client)
+
+        if scenario == "kill_vision":
+            deadline = time.time() + 60
+            while sum(e["kind"] == "step_started" for e in events(ev_path)) < 3:
+                if time.time() > deadline or client.poll() is not None:
+                    fail("the robot did not start walking")
+                time.sleep(0.01)
+            vision.send_signal(signal.SIGKILL)
+            vision.wait()
+
+        try:
+            client_rc = client.wait(timeout=240)
+        except subprocess.TimeoutExpired:
+            fail("control_client did not finish within 240 s (hang)")
+        try:
+            sim_rc = sim.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            fail("robot_sim did not exit after the outcome")
+        outcome = json.load(open(os.path.join(work, "outcome.json")))
+        ev = events(ev_path)
+        print(f"outcome: {outcome['outcome']}: {outcome['detail']} (t={outcome['t_s']:.2f} s, {outcome['steps']} steps)")
+        print(f"control_client exit {client_rc}, robot_sim exit {sim_rc}; files in {work}")
+
+        if scenario == "easy":
+            if outcome["outcome"] != "grasped":
+                fail("expected the grasp to succeed")
+            if client_rc != 0 or sim_rc != 0:
+                fail("both processes must exit 0 on success")
+            if outcome["grasp_error_m"] > 0.015:
+                fail(f"grasp error {outcome['grasp_error_m']} m above the judge's tolerance")
+        elif scenario == "unreachable":
+            if outcome["outcome"] != "unreachable":
+                fail("expected a clean 'unreachable' outcome")
+            if any(e["kind"] == "attached" for e in ev):
+                fail("the gripper closed on an unreachable box")
+            if outcome["final_distance_m"] > 0.8:
+                fail(f"the robot should stand in front of the box, it is {outcome['final_distance_m']:.2f} m away")
+            if client_rc == 0:
+                fail("control_client must not report success")
+        else:
+            gone = [e["t"] for e in ev if e["kind"] == "camera_disconnected"]
+            if not gone:
+                fail("the simulator never saw the camera client disconnect")
+            t_gone = gone[0]
+            late = [e for e in ev if e["kind"] == "step_started" and e["t"] > t_gone + FRESHNESS_S + 2 * TICK_S]
+            if late:
+                fail(f"a step started at t={late[0]['t']:.2f} s, after the vision server died at t={t_gone:.2f} s")
+            started = sum(e["kind"] == "step_started" for e in ev)
+            done = sum(e["kind"] == "step_done" for e in ev)
+            if done != started:
+                fail(f"{started} steps started but {done} finished: the step in progress must finish")
+            if outcome["outcome"] not in ("lost_target", "unreachable"):
+                fail("expected the run to end cleanly as lost_target (or unreachable)")
+            print(f"vision server died at t={t_gone:.2f} s; last step started at "
+                  f"t={max(e['t'] for e in ev if e['kind'] == 'step_started'):.2f} s")
+        print("PASS")
+    finally:
+        for p in procs:
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+
+
+if __name__ == "__main__":
+    main()
