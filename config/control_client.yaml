@@ -25,6 +25,10 @@ walking:
   foot_lateral_m: 0.10       # A
   zmp_forward_m: 0.04        # b
   max_steps: 60
+  normal_trust_near_m: 0.8   # plan the stand point along the face normal nearer than this,
+  normal_trust_far_m: 1.6    # along the line of sight beyond this, blended between
+  min_face_distance_m: 0.22  # no step ends with the pelvis nearer the box's face plane
+  table_half_width_m: 0.8    # (within this sideways of the box: the table it stands on)
 grasp:                       # thesis Sec. 6.2; the IK decision is decide_grasp (common/control)
   approach: front            # front | top
   pregrasp_distance_m: 0.08
@@ -39,6 +43,7 @@ grasp:                       # thesis Sec. 6.2; the IK decision is decide_grasp 
   squeeze_m: 0.01
   grip_tol_m: 0.004
   lift_height_m: 0.05
+  table_clearance_m: 0.02    # the arm stays this far above the table top (the box's bottom)
   phase_timeout_s: 10
 behaviour:
   tick_hz: 100
@@ -47,6 +52,8 @@ behaviour:
   freshness_s: 0.3           # no observation for this long -> target lost
   centred_tol: 0.05
   track_max_s: 2.0
+  jump_gate_m: 0.25          # marker farther than this from the estimate (in W): ignored...
+  jump_reset_s: 3.0          # ...unless only such observations came for this long
 box:                         # the box carrying the marker (marker on the front face)
   width_m: 0.06
   height_m: 0.12

@@ -117,8 +117,19 @@ void Behaviour::command_steps(const std::vector<StepCommand>& steps, const std::
 
 void Behaviour::on_observation(const Observation& obs) {
   const RobotState rs = robot_.read();
-  X_BO_last_ = control::object_in_pelvis(desc_, rs.q_neck[0], rs.q_neck[1], obs.X_CO);
-  X_WO_ = rs.X_WB * X_BO_last_;
+  const Pose X_BO = control::object_in_pelvis(desc_, rs.q_neck[0], rs.q_neck[1], obs.X_CO);
+  const Pose X_WO = rs.X_WB * X_BO;
+  // Jump gate: the box does not move by itself; a marker far from the estimate is another
+  // red object (or a wrong pose) unless nothing else has been seen for jump_reset_s.
+  if (X_WO_ && (X_WO.translation() - X_WO_->translation()).norm() > cfg_.behaviour.jump_gate_m &&
+      obs.t_s - last_obs_t_ < cfg_.behaviour.jump_reset_s) {
+    if (jumps_rejected_++ == 0)
+      log::warn("behaviour: observation {:.2f} m from the marker estimate ignored (jump gate {:.2f} m; counted, logged once)",
+                (X_WO.translation() - X_WO_->translation()).norm(), cfg_.behaviour.jump_gate_m);
+    return;
+  }
+  X_BO_last_ = X_BO;
+  X_WO_ = X_WO;
   last_obs_t_ = obs.t_s;
   ++obs_count_;
   // Observations while standing settled feed the walking/grasp decision (single-step mode).
@@ -189,7 +200,7 @@ void Behaviour::tick(double t_s) {
         if (resume_state_ == BehaviourState::kApproach && X_WO_) {
           const Pose X_BO = rs.X_WB.inverse() * *X_WO_;
           const StepPlan plan = plan_step(X_BO);
-          const auto d = control::decide_grasp(desc_, face_pose(X_BO), cfg_.box, rs.q_arm, cfg_.grasp.options);
+          const auto d = decide(X_BO, rs.q_arm);
           if (plan.p_goal.norm() <= 2.0 * cfg_.walk.max_step_m + cfg_.grasp.arrive_tol_m && !d.graspable) {
             set_state(BehaviourState::kUnreachable,
                       fmt::format("lost sight of the object {:.2f} m from the stand point (out of the camera's view from here); "
@@ -292,6 +303,15 @@ Behaviour::StepPlan Behaviour::plan_step(const Pose& X_BO) const {
   Vec2 a = (-X_BF.linear().col(2)).head<2>();  // approach direction on the ground
   if (a.norm() < 1e-3) a = p_box.head<2>();
   a.normalize();
+  // Far away the face normal of a small marker is noisy (and may be the mirrored planar
+  // solution): blend it with the line of sight, trusting it fully only when close.
+  const double d_box = p_box.head<2>().norm();
+  if (d_box > 1e-3 && cfg_.walk.normal_trust_far_m > cfg_.walk.normal_trust_near_m) {
+    const double w = std::clamp((cfg_.walk.normal_trust_far_m - d_box) /
+                                    (cfg_.walk.normal_trust_far_m - cfg_.walk.normal_trust_near_m), 0.0, 1.0);
+    const Vec2 blended = w * a + (1.0 - w) * p_box.head<2>() / d_box;
+    if (blended.norm() > 1e-3) a = blended.normalized();
+  }
   const double psi = std::atan2(a.y(), a.x());
   const Eigen::Rotation2Dd R(psi);
   plan.p_goal = p_box.head<2>() - R * Vec2(cfg_.grasp.stand_x_m, cfg_.grasp.stand_y_m);
@@ -313,7 +333,52 @@ Behaviour::StepPlan Behaviour::plan_step(const Pose& X_BO) const {
   if (std::isfinite(r) && std::abs(r) < cfg_.walk.min_turn_radius_m) r = std::copysign(cfg_.walk.min_turn_radius_m, r);
   const double length = std::clamp(control::arc_length_to(aim), cfg_.walk.min_step_m, cfg_.walk.max_step_m);
   plan.step = StepCommand{length, r};
+  // The table: never end a step with the body nearer the face plane than min_face_distance
+  // (within a table's width of the box) — the box stands at the table's front edge.
+  Vec2 p_end(length, 0.0);
+  if (std::isfinite(r)) {
+    const double kappa = -1.0 / r, psi_end = kappa * length;
+    p_end = Vec2(std::sin(psi_end) / kappa, (1.0 - std::cos(psi_end)) / kappa);
+  }
+  const Vec2 n_face = X_BF.linear().col(2).head<2>().normalized();  // out of the face, towards the robot
+  const Vec2 rel = Vec2(p_end - p_box.head<2>());
+  const double in_front = rel.dot(n_face), beside = std::abs(rel.dot(Vec2(-n_face.y(), n_face.x())));
+  if (in_front < cfg_.walk.min_face_distance_m && beside < cfg_.walk.table_half_width_m) plan.blocked = true;
   return plan;
+}
+
+control::GraspDecision Behaviour::decide(const Pose& X_BO, const Vec6d& q_seed) const {
+  control::GraspDecision d = control::decide_grasp(desc_, face_pose(X_BO), cfg_.box, q_seed, cfg_.grasp.options);
+  if (!d.graspable) return d;
+  // The arm must pass above the table top (the box's bottom face) wherever it is over the
+  // table (behind the marked face): at pre-grasp, grasp and on the straight line between.
+  const Pose X_OB = face_pose(X_BO).inverse();
+  const double y_top = -0.5 * cfg_.box.height_m;
+  auto clear = [&](const Vec6d& q) -> int {
+    control::ChainFrames f;
+    control::chain_frames(desc_.right_arm, q, f);
+    for (int i = 0; i < f.n; ++i) {
+      const Vec3 a = f.X_Bi[i].translation(), b = f.X_Bi[i + 1].translation();
+      for (int k = 0; k <= 10; ++k) {
+        const Vec3 p_O = X_OB * (a + (b - a) * (k / 10.0));
+        if (p_O.z() < cfg_.grasp.table_clearance_m && p_O.y() < y_top + cfg_.grasp.table_clearance_m) return i + 1;
+      }
+    }
+    return 0;
+  };
+  std::vector<Vec6d> path = straight_line_path(d.target.X_BG_pregrasp, d.target.X_BG, d.q_pregrasp, d.q_grasp);
+  path.push_back(d.q_pregrasp);
+  for (const auto& q : path)
+    if (const int link = clear(q)) {
+      d.graspable = false;
+      d.reason = fmt::format("the arm would pass below the table top (link {}) between pre-grasp and grasp", link);
+      return d;
+    }
+  if (path.size() == 2) {  // only q_grasp and q_pregrasp: no IK along the straight line
+    d.graspable = false;
+    d.reason = "no straight approach from the pre-grasp to the grasp inside the arm's workspace";
+  }
+  return d;
 }
 
 void Behaviour::approach_tick(const RobotState& rs) {
@@ -329,8 +394,8 @@ void Behaviour::approach_tick(const RobotState& rs) {
     const Pose X_BO = rs.X_WB.inverse() * *X_WO_;
     const StepPlan plan = plan_step(X_BO);
     boundary_planned_ = true;
-    const auto d = control::decide_grasp(desc_, face_pose(X_BO), cfg_.box, rs.q_arm, cfg_.grasp.options);
-    if (plan.arrived || plan.behind || d.graspable || steps_commanded_ >= cfg_.walk.max_steps) {
+    const auto d = decide(X_BO, rs.q_arm);
+    if (plan.arrived || plan.behind || plan.blocked || d.graspable || steps_commanded_ >= cfg_.walk.max_steps) {
       robot_.stop_walking();
       stop_requested_ = true;
       if (log_) log_->write(merged("command", json{{"command", "stop_walking"}, {"why", "stand point or graspable: stop and decide standing"}}));
@@ -352,7 +417,7 @@ void Behaviour::approach_tick(const RobotState& rs) {
   averaging_.clear();
   stop_requested_ = false;
 
-  control::GraspDecision d = control::decide_grasp(desc_, face_pose(X_BO), cfg_.box, rs.q_arm, cfg_.grasp.options);
+  control::GraspDecision d = decide(X_BO, rs.q_arm);
   const StepPlan plan = plan_step(X_BO);
   if (log_) {
     json j = base("decision");
@@ -391,6 +456,12 @@ void Behaviour::approach_tick(const RobotState& rs) {
   if (plan.arrived) {
     set_state(BehaviourState::kUnreachable,
               fmt::format("standing in front of the object at the stand point, but no grasp: {}", d.reason));
+    return;
+  }
+  if (plan.blocked) {
+    set_state(BehaviourState::kUnreachable,
+              fmt::format("the next step would bring the body within {:.2f} m of the box's face (the table); no grasp: {}",
+                          cfg_.walk.min_face_distance_m, d.reason));
     return;
   }
   if (plan.behind) {

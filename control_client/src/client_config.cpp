@@ -181,6 +181,10 @@ ClientConfig parse_client_config(const std::string& yaml_text, const std::string
       {"foot_lateral_m", [&](N n, K k) { c.walk.foot_lateral_m = p.positive(n, k); }},
       {"zmp_forward_m", [&](N n, K k) { c.walk.zmp_forward_m = p.non_negative(n, k); }},
       {"max_steps", [&](N n, K k) { c.walk.max_steps = p.integer(n, k, 1); }},
+      {"normal_trust_near_m", [&](N n, K k) { c.walk.normal_trust_near_m = p.non_negative(n, k); }},
+      {"normal_trust_far_m", [&](N n, K k) { c.walk.normal_trust_far_m = p.non_negative(n, k); }},
+      {"min_face_distance_m", [&](N n, K k) { c.walk.min_face_distance_m = p.non_negative(n, k); }},
+      {"table_half_width_m", [&](N n, K k) { c.walk.table_half_width_m = p.non_negative(n, k); }},
   };
   Readers grasp{
       {"approach", [&](N n, K k) { c.grasp.options.approach = p.choice(n, k, {"front", "top"}) == std::string("front") ? control::GraspApproach::kFront : control::GraspApproach::kTop; }},
@@ -196,6 +200,7 @@ ClientConfig parse_client_config(const std::string& yaml_text, const std::string
       {"squeeze_m", [&](N n, K k) { c.grasp.squeeze_m = p.non_negative(n, k); }},
       {"grip_tol_m", [&](N n, K k) { c.grasp.grip_tol_m = p.positive(n, k); }},
       {"lift_height_m", [&](N n, K k) { c.grasp.lift_height_m = p.non_negative(n, k); }},
+      {"table_clearance_m", [&](N n, K k) { c.grasp.table_clearance_m = p.non_negative(n, k); }},
       {"phase_timeout_s", [&](N n, K k) { c.grasp.phase_timeout_s = p.positive(n, k); }},
   };
   Readers behaviour{
@@ -205,6 +210,8 @@ ClientConfig parse_client_config(const std::string& yaml_text, const std::string
       {"freshness_s", [&](N n, K k) { c.behaviour.freshness_s = p.positive(n, k); }},
       {"centred_tol", [&](N n, K k) { c.behaviour.centred_tol = p.positive(n, k); }},
       {"track_max_s", [&](N n, K k) { c.behaviour.track_max_s = p.positive(n, k); }},
+      {"jump_gate_m", [&](N n, K k) { c.behaviour.jump_gate_m = p.positive(n, k); }},
+      {"jump_reset_s", [&](N n, K k) { c.behaviour.jump_reset_s = p.positive(n, k); }},
   };
   Readers box{
       {"width_m", [&](N n, K k) { c.box.width_m = p.positive(n, k); }},

@@ -130,17 +130,23 @@ int main(int argc, char** argv) {
   app.add_option("--jobs", jobs, "trials run in parallel (threads)")->capture_default_str()->check(CLI::Range(1, 64));
   app.add_option("--camera-fps", camera_fps, "simulated camera rate")->capture_default_str();
   app.add_option("--out", out, "output folder")->capture_default_str();
+  int only = -1;
+  bool verbose = false;
+  app.add_option("--only", only, "run only placement K of the N (to reproduce one trial)");
+  app.add_flag("--verbose", verbose, "log the behaviour's decisions (info)");
   CLI11_PARSE(app, argc, argv);
 
   try {
-    log::setup_logging("sim_trials", "warn");  // the behaviour logs every decision at info
+    log::setup_logging("sim_trials", verbose ? "info" : "warn");  // the behaviour logs every decision at info
     std::filesystem::create_directories(out);
     std::vector<control_client::WalkMode> modes;
     if (mode != "continuous") modes.push_back(control_client::WalkMode::kSingleStep);
     if (mode != "single_step") modes.push_back(control_client::WalkMode::kContinuous);
     std::vector<Job> work;
     for (int i = 0; i < n; ++i)
-      for (auto m : modes) work.push_back({i, m, random_world(seed, i, camera_fps)});
+      if (only < 0 || i == only)
+        for (auto m : modes) work.push_back({i, m, random_world(seed, i, camera_fps)});
+    if (work.empty()) throw std::runtime_error("--only " + std::to_string(only) + ": no such placement among " + std::to_string(n));
 
     const auto description = control::suralp_description();
     std::vector<Done> done(work.size());

@@ -84,6 +84,8 @@ class Behaviour {
   bool finished() const { return is_final(state_); }
   const std::string& reason() const { return reason_; }     ///< why the last state change
   int steps_commanded() const { return steps_commanded_; }
+  /// Observations ignored by the jump gate (behaviour.jump_gate_m).
+  std::uint64_t jumps_rejected() const { return jumps_rejected_; }
   bool gripper_closed_commanded() const { return closed_commanded_; }
   const std::optional<control::GraspDecision>& last_decision() const { return decision_; }
   /// Latest estimate of the marker in the world frame (odometry W), when seen.
@@ -94,6 +96,7 @@ class Behaviour {
   struct StepPlan {
     bool arrived = false;
     bool behind = false;
+    bool blocked = false;   ///< the step would end too near the face plane (the table)
     StepCommand step;
     Vec2 p_goal = Vec2::Zero();
     double heading_error_rad = 0.0;
@@ -106,6 +109,8 @@ class Behaviour {
   void reach_tick(const RobotState& rs);
   StepPlan plan_step(const Pose& X_BO) const;
   Pose face_pose(const Pose& X_BO) const;
+  /// decide_grasp plus the table: the arm clear of the table top on the whole approach.
+  control::GraspDecision decide(const Pose& X_BO, const Vec6d& q_seed) const;
   bool arm_at(const RobotState& rs, const Vec6d& q) const;
   std::vector<Vec6d> straight_line_path(const Pose& X_from, const Pose& X_to, const Vec6d& q_from, const Vec6d& q_to) const;
   nlohmann::json base(const char* type) const;
@@ -122,6 +127,7 @@ class Behaviour {
   double t_ = 0.0, t_prev_ = -1.0, state_since_ = 0.0;
   double last_obs_t_ = -1e9;
   std::uint64_t obs_count_ = 0;
+  std::uint64_t jumps_rejected_ = 0;
   std::optional<Pose> X_WO_;          ///< from the newest observation
   Pose X_BO_last_ = Pose::Identity(); ///< newest observation in the pelvis frame at capture
 

@@ -38,6 +38,13 @@ struct WalkConfig {
   double foot_lateral_m = 0.10;
   double zmp_forward_m = 0.04;
   int max_steps = 60;                  ///< more steps than this -> UNREACHABLE (no convergence)
+  /// Where to stand is planned along the marker's face normal when the box is nearer than
+  /// normal_trust_near_m, along the line of sight beyond normal_trust_far_m, blended between
+  /// (a small marker's normal is noisy from afar). near >= far: always the normal.
+  double normal_trust_near_m = 0.8;
+  double normal_trust_far_m = 1.6;
+  double min_face_distance_m = 0.22;   ///< no step ends with the pelvis nearer the box's face plane...
+  double table_half_width_m = 0.8;     ///< ...within this of the box sideways (the table)
   /// The walking generator's parameters for one plan (bridges that run the generator).
   control::WalkingParams walking_params(double com_height_m, double gravity_m_s2) const;
 };
@@ -53,6 +60,7 @@ struct GraspConfig {
   double squeeze_m = 0.01;             ///< close to (box width - squeeze)
   double grip_tol_m = 0.004;           ///< closed = opening within box width + this
   double lift_height_m = 0.05;
+  double table_clearance_m = 0.02;     ///< arm above the table top (the box's bottom) by this
   double phase_timeout_s = 10.0;       ///< one arm/gripper motion taking longer -> FAILED
 };
 
@@ -63,6 +71,13 @@ struct BehaviourConfig {
   double freshness_s = 0.3;            ///< no observation for this long -> target lost
   double centred_tol = 0.05;           ///< |s| (normalised image error) counted as centred in TRACK
   double track_max_s = 2.0;            ///< TRACK -> APPROACH after this even if not centred (neck at a limit)
+  /// An observation putting the marker farther than this (in W) from the current estimate
+  /// is a jump the robot's own motion cannot explain (e.g. a smaller red object while the
+  /// target is out of view): ignored, counted, logged once...
+  double jump_gate_m = 0.25;
+  /// ...unless nothing but such observations arrived for this long: then the estimate is
+  /// reset to the new one (the target was really moved).
+  double jump_reset_s = 3.0;
 };
 
 struct ClientConfig {
