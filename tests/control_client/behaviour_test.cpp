@@ -171,6 +171,28 @@ TEST(Behaviour, ReachableWithNoisyVisionStillGrasps) {
   std::printf("noisy: %d steps, %.1f s, close error %.4f m\n", sim.behaviour->steps_commanded(), sim.robot->read().t_s, err);
 }
 
+TEST(Behaviour, AnotherRedObjectFarFromTheEstimateIsIgnored) {
+  // Every 0.2 s the "vision" also reports a marker 0.8 m beside the box (a smaller red
+  // object seen while the target is out of view would look like that): the jump gate
+  // ignores it and the grasp still succeeds.
+  Sim sim;
+  sim.start(box_at(1.2, 10.0, kTableZ), deg2rad(10.0));
+  Pose X_WO_other = sim.vision.X_WO;
+  X_WO_other.translation() += Vec3(0.0, 0.8, 0.0);
+  double next = 1.0;
+  sim.run(300.0, [&](double t) {
+    if (t < next) return;
+    next += 0.2;
+    const RobotState rs = sim.robot->read();
+    const Pose X_WC = rs.X_WB * control::camera_in_pelvis(sim.desc, rs.q_neck[0], rs.q_neck[1]);
+    sim.behaviour->on_observation({t, X_WC.inverse() * X_WO_other, 0});
+  });
+  EXPECT_EQ(sim.behaviour->state(), BehaviourState::kDone) << sim.behaviour->reason();
+  EXPECT_GT(sim.behaviour->jumps_rejected(), 10u);
+  ASSERT_TRUE(sim.behaviour->X_WO_estimate());
+  EXPECT_LT((sim.behaviour->X_WO_estimate()->translation() - sim.vision.X_WO.translation()).norm(), 0.1);
+}
+
 TEST(Behaviour, ContinuousModeReplansAtStepBoundariesAndGrasps) {
   Sim single, cont;
   cont.cfg.walk.mode = WalkMode::kContinuous;
