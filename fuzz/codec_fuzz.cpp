@@ -6,8 +6,27 @@
 
 #include "vgrasp/proto/codec.hpp"
 #include "vgrasp/proto/convert.hpp"
+#include "vgrasp/proto/robot_convert.hpp"
 
 using namespace vgrasp;
+
+namespace {
+// The simulator's robot: a command that passes validation is applied and the robot
+// stepped, as robot_sim does (the model must then stay finite and inside its limits).
+control::KinematicRobot& robot() {
+  static control::KinematicRobot r(control::suralp_description());
+  return r;
+}
+
+void apply(const v1::RobotCommand& c) {
+  auto& r = robot();
+  proto::apply(c, r);
+  r.step(0.05);
+  v1::RobotState out;
+  proto::to_proto(r.read(), out);
+  if (!proto::validate(out).empty()) __builtin_trap();  // the model left its valid range
+}
+}  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size == 0) return 0;
@@ -31,6 +50,18 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         case v1::Envelope::kSetTarget:
           if (proto::validate(e.set_target()).empty() && e.set_target().has_hsv())
             (void)proto::from_proto(e.set_target().hsv()).wraps();
+          break;
+        case v1::Envelope::kRobotCommand:
+          if (proto::validate(e.robot_command()).empty()) apply(e.robot_command());
+          break;
+        case v1::Envelope::kRobotState:
+          if (proto::validate(e.robot_state()).empty()) (void)proto::from_proto(e.robot_state());
+          break;
+        case v1::Envelope::kSimCameraFrame:
+          (void)proto::validate(e.sim_camera_frame());
+          break;
+        case v1::Envelope::kSimAdvance:
+          (void)proto::validate(e.sim_advance());
           break;
         default:
           break;

@@ -111,6 +111,35 @@ std::string validate(const v1::SimAdvance& a) {
   return "";
 }
 
+void apply(const v1::RobotCommand& c, control::RobotInterface& robot) {
+  switch (c.command_case()) {
+    case v1::RobotCommand::kNeck:
+      robot.command_neck(Vec2(c.neck().q_rad(0), c.neck().q_rad(1)), Vec2(c.neck().qd_rad_s(0), c.neck().qd_rad_s(1)));
+      break;
+    case v1::RobotCommand::kArm: {
+      control::Vec6d q;
+      for (int i = 0; i < 6; ++i) q[i] = c.arm().q_rad(i);
+      robot.command_arm(q);
+      break;
+    }
+    case v1::RobotCommand::kGripper:
+      robot.command_gripper(c.gripper().opening_m());
+      break;
+    case v1::RobotCommand::kSteps: {
+      std::vector<control::StepCommand> steps;
+      steps.reserve(static_cast<std::size_t>(c.steps().steps_size()));
+      for (const auto& st : c.steps().steps()) steps.push_back(from_proto(st));
+      robot.command_steps(steps);
+      break;
+    }
+    case v1::RobotCommand::kStopWalking:
+      robot.stop_walking();
+      break;
+    case v1::RobotCommand::COMMAND_NOT_SET:
+      break;
+  }
+}
+
 v1::SupportPhase to_proto(control::SupportPhase p) {
   switch (p) {
     case control::SupportPhase::kLeftSupport: return v1::LEFT_SUPPORT;

@@ -118,34 +118,8 @@ void SimServer::on_closed(const net::Session::Ptr& s) {
 }
 
 void SimServer::apply(const v1::RobotCommand& c) {
-  auto& robot = world_.robot();
-  switch (c.command_case()) {
-    case v1::RobotCommand::kNeck:
-      robot.command_neck(Vec2(c.neck().q_rad(0), c.neck().q_rad(1)), Vec2(c.neck().qd_rad_s(0), c.neck().qd_rad_s(1)));
-      break;
-    case v1::RobotCommand::kArm: {
-      control::Vec6d q;
-      for (int i = 0; i < 6; ++i) q[i] = c.arm().q_rad(i);
-      robot.command_arm(q);
-      break;
-    }
-    case v1::RobotCommand::kGripper:
-      robot.command_gripper(c.gripper().opening_m());
-      break;
-    case v1::RobotCommand::kSteps: {
-      std::vector<control::StepCommand> steps;
-      steps.reserve(static_cast<std::size_t>(c.steps().steps_size()));
-      for (const auto& st : c.steps().steps()) steps.push_back(proto::from_proto(st));
-      robot.command_steps(steps);
-      break;
-    }
-    case v1::RobotCommand::kStopWalking:
-      robot.stop_walking();
-      if (options_.on_event) options_.on_event({world_.time(), "stop_walking", "commanded by the master"});
-      break;
-    case v1::RobotCommand::COMMAND_NOT_SET:
-      break;
-  }
+  proto::apply(c, world_.robot());
+  if (c.has_stop_walking() && options_.on_event) options_.on_event({world_.time(), "stop_walking", "commanded by the master"});
 }
 
 void SimServer::on_message(const net::Session::Ptr& s, const v1::Envelope& e) {

@@ -26,6 +26,10 @@ control::RobotState from_proto(const v1::RobotState& s);  ///< precondition: val
 void to_proto(const control::StepCommand& s, v1::WalkStep& out);
 control::StepCommand from_proto(const v1::WalkStep& s);
 
+/// Issues the command on `robot` (precondition: validate(c) is ""): the one dispatch from
+/// the wire to a RobotInterface, used by robot_sim and the fuzz target.
+void apply(const v1::RobotCommand& c, control::RobotInterface& robot);
+
 v1::SupportPhase to_proto(control::SupportPhase p);
 control::SupportPhase from_proto(v1::SupportPhase p);
 
