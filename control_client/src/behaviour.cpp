@@ -121,8 +121,10 @@ void Behaviour::on_observation(const Observation& obs) {
   const Pose X_WO = rs.X_WB * X_BO;
   // Jump gate: the box does not move by itself; a marker far from the estimate is another
   // red object (or a wrong pose) unless nothing else has been seen for jump_reset_s.
+  // A box moved away stays on its table: a new estimate at another height is never accepted.
   if (X_WO_ && (X_WO.translation() - X_WO_->translation()).norm() > cfg_.behaviour.jump_gate_m &&
-      obs.t_s - last_obs_t_ < cfg_.behaviour.jump_reset_s) {
+      (obs.t_s - last_obs_t_ < cfg_.behaviour.jump_reset_s ||
+       std::abs(X_WO.translation().z() - X_WO_->translation().z()) > cfg_.behaviour.jump_gate_m)) {
     if (jumps_rejected_++ == 0)
       log::warn("behaviour: observation {:.2f} m from the marker estimate ignored (jump gate {:.2f} m; counted, logged once)",
                 (X_WO.translation() - X_WO_->translation()).norm(), cfg_.behaviour.jump_gate_m);
@@ -344,6 +346,8 @@ Behaviour::StepPlan Behaviour::plan_step(const Pose& X_BO) const {
   const Vec2 rel = Vec2(p_end - p_box.head<2>());
   const double in_front = rel.dot(n_face), beside = std::abs(rel.dot(Vec2(-n_face.y(), n_face.x())));
   if (in_front < cfg_.walk.min_face_distance_m && beside < cfg_.walk.table_half_width_m) plan.blocked = true;
+  // Walked past it: the box is no longer ahead of the body (it cannot step back or sideways).
+  if (p_box.x() < 0.5 * cfg_.grasp.stand_x_m) plan.blocked = true;
   return plan;
 }
 
@@ -460,8 +464,8 @@ void Behaviour::approach_tick(const RobotState& rs) {
   }
   if (plan.blocked) {
     set_state(BehaviourState::kUnreachable,
-              fmt::format("the next step would bring the body within {:.2f} m of the box's face (the table); no grasp: {}",
-                          cfg_.walk.min_face_distance_m, d.reason));
+              fmt::format("the next step would bring the body within {:.2f} m of the box's face (the table) or the box "
+                          "is no longer ahead; no grasp: {}", cfg_.walk.min_face_distance_m, d.reason));
     return;
   }
   if (plan.behind) {
