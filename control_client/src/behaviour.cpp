@@ -92,6 +92,7 @@ void Behaviour::set_state(BehaviourState s, const std::string& why) {
     j["why"] = why;
     log_->write(j);
   }
+  if (s == BehaviourState::kApproach && state_ == BehaviourState::kTrack) last_step_t_ = t_;
   state_ = s;
   reason_ = why;
   state_since_ = t_;
@@ -99,6 +100,7 @@ void Behaviour::set_state(BehaviourState s, const std::string& why) {
 
 void Behaviour::command_steps(const std::vector<StepCommand>& steps, const std::string& why) {
   robot_.command_steps(steps);
+  last_step_t_ = t_;
   if (!steps.empty()) trace_.steps.push_back(steps[0]);
   steps_commanded_ += 1;  // steps beyond the first are a continuation and replaced at the boundary
   log::info("behaviour: command {} step(s): length {:.3f} m, r_c {:.3f} m ({})", steps.size(),
@@ -196,7 +198,10 @@ void Behaviour::tick(double t_s) {
         set_state(resume_state_, "marker found again; resume");
         break;
       }
-      if (t_ - state_since_ > cfg_.search.timeout_s) {
+      // Flapping between APPROACH and SEARCH (seen now and then, never long enough to take
+      // a step) counts as searching since the last step.
+      if (t_ - state_since_ > cfg_.search.timeout_s ||
+          (resume_state_ == BehaviourState::kApproach && t_ - last_step_t_ > cfg_.search.timeout_s)) {
         // Lost at the stand point (the camera cannot see a box that is too high or too low
         // from there): the last estimate says whether the arm could have grasped it.
         if (resume_state_ == BehaviourState::kApproach && X_WO_) {

@@ -130,6 +130,9 @@ int main(int argc, char** argv) {
   app.add_option("--jobs", jobs, "trials run in parallel (threads)")->capture_default_str()->check(CLI::Range(1, 64));
   app.add_option("--camera-fps", camera_fps, "simulated camera rate")->capture_default_str();
   app.add_option("--out", out, "output folder")->capture_default_str();
+  double freshness_s = 0.0;
+  app.add_option("--freshness", freshness_s,
+                 "behaviour.freshness_s for the control client (0 = five camera periods, at least the default 0.3 s)");
   int only = -1;
   bool verbose = false;
   app.add_option("--only", only, "run only placement K of the N (to reproduce one trial)");
@@ -149,6 +152,8 @@ int main(int argc, char** argv) {
     if (work.empty()) throw std::runtime_error("--only " + std::to_string(only) + ": no such placement among " + std::to_string(n));
 
     const auto description = control::suralp_description();
+    const double freshness =
+        freshness_s > 0 ? freshness_s : std::max(control_client::BehaviourConfig{}.freshness_s, 5.0 / camera_fps);
     std::vector<Done> done(work.size());
     std::atomic<std::size_t> next{0}, finished{0};
     std::mutex m;
@@ -159,6 +164,7 @@ int main(int argc, char** argv) {
           sim::TrialSpec spec;
           spec.world = work[k].world;
           spec.client.walk.mode = work[k].mode;
+          spec.client.behaviour.freshness_s = freshness;
           spec.perception = sim::Perception::kPerfect;
           done[k].oracle = sim::run_trial(description, spec);
           spec.perception = sim::Perception::kCamera;
@@ -216,8 +222,8 @@ int main(int argc, char** argv) {
 
     std::ostringstream summary;
     json js;
-    summary << "sim_trials: " << n << " placements, seed " << seed << ", camera " << camera_fps << " Hz, " << jobs
-            << " thread(s), " << std::fixed << std::setprecision(1) << wall << " s wall\n";
+    summary << "sim_trials: " << n << " placements, seed " << seed << ", camera " << camera_fps << " Hz, freshness "
+            << freshness << " s, " << jobs << " thread(s), " << std::fixed << std::setprecision(1) << wall << " s wall\n";
     for (auto md : modes) {
       std::uint64_t feasible = 0, ok = 0, infeasible = 0, clean = 0, false_claims = 0;
       std::map<std::string, int> counts, infeasible_counts;
@@ -274,6 +280,7 @@ int main(int argc, char** argv) {
     js["placements"] = n;
     js["seed"] = seed;
     js["camera_fps"] = camera_fps;
+    js["freshness_s"] = freshness;
     js["wall_s"] = wall;
     std::cout << summary.str();
     std::ofstream(std::filesystem::path(out) / "summary.txt") << summary.str();

@@ -10,6 +10,11 @@
 //   where it was when the marker is seen again;  LOST after search.timeout_s, except when lost
 //   within two steps of the stand point with no grasp by the last estimate: UNREACHABLE;
 //   FAILED when an arm/gripper motion does not complete or the grasp cannot be verified.
+// Found with the simulator (issue 5): observations far from the estimate are ignored (jump
+// gate; re-acquisition only at the same height), the stand point is planned along the line
+// of sight while far, no step ends in front of the box nearer than walk.min_face_distance_m
+// (the table), a grasp needs the arm clear of the table top on a straight approach, and
+// flapping between APPROACH and SEARCH without a step for search.timeout_s ends the run.
 // Frames: X_CO from the vision server, X_BC = camera_in_pelvis(q_neck), X_BO = X_BC X_CO,
 // X_WB from the robot (odometry), used to predict X_CO between observations for the gaze.
 // The gripper is closed only when decide_grasp verified the grasp AND the measured arm's
@@ -136,6 +141,7 @@ class Behaviour {
   std::uint64_t steps_done_seen_ = 0;
   std::vector<Pose> averaging_;       ///< X_BO of observations while settled (reserved)
   int steps_commanded_ = 0;
+  double last_step_t_ = 0.0;          ///< when the last step was commanded (or APPROACH began)
   bool boundary_planned_ = false;
   bool stop_requested_ = false;
 
