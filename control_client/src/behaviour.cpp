@@ -92,7 +92,9 @@ void Behaviour::set_state(BehaviourState s, const std::string& why) {
     j["why"] = why;
     log_->write(j);
   }
-  if (s == BehaviourState::kApproach && state_ == BehaviourState::kTrack) last_step_t_ = t_;
+  if ((s == BehaviourState::kTrack && state_ == BehaviourState::kWaitTarget) ||
+      (s == BehaviourState::kApproach && state_ == BehaviourState::kTrack))
+    last_step_t_ = t_;
   state_ = s;
   reason_ = why;
   state_since_ = t_;
@@ -201,7 +203,8 @@ void Behaviour::tick(double t_s) {
       // Flapping between APPROACH and SEARCH (seen now and then, never long enough to take
       // a step) counts as searching since the last step.
       if (t_ - state_since_ > cfg_.search.timeout_s ||
-          (resume_state_ == BehaviourState::kApproach && t_ - last_step_t_ > cfg_.search.timeout_s)) {
+          ((resume_state_ == BehaviourState::kApproach || resume_state_ == BehaviourState::kTrack) &&
+           t_ - last_step_t_ > cfg_.search.timeout_s)) {
         // Lost at the stand point (the camera cannot see a box that is too high or too low
         // from there): the last estimate says whether the arm could have grasped it.
         if (resume_state_ == BehaviourState::kApproach && X_WO_) {

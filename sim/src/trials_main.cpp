@@ -132,7 +132,7 @@ int main(int argc, char** argv) {
   app.add_option("--out", out, "output folder")->capture_default_str();
   double freshness_s = 0.0;
   app.add_option("--freshness", freshness_s,
-                 "behaviour.freshness_s for the control client (0 = five camera periods, at least the default 0.3 s)");
+                 "behaviour.freshness_s for the control client (0 = the configuration's default, 0.3 s)");
   int only = -1;
   bool verbose = false;
   app.add_option("--only", only, "run only placement K of the N (to reproduce one trial)");
@@ -153,7 +153,7 @@ int main(int argc, char** argv) {
 
     const auto description = control::suralp_description();
     const double freshness =
-        freshness_s > 0 ? freshness_s : std::max(control_client::BehaviourConfig{}.freshness_s, 5.0 / camera_fps);
+        freshness_s > 0 ? freshness_s : control_client::BehaviourConfig{}.freshness_s;
     std::vector<Done> done(work.size());
     std::atomic<std::size_t> next{0}, finished{0};
     std::mutex m;
