@@ -125,10 +125,8 @@ void Behaviour::on_observation(const Observation& obs) {
   const Pose X_WO = rs.X_WB * X_BO;
   // Jump gate: the box does not move by itself; a marker far from the estimate is another
   // red object (or a wrong pose) unless nothing else has been seen for jump_reset_s.
-  // A box moved away stays on its table: a new estimate at another height is never accepted.
   if (X_WO_ && (X_WO.translation() - X_WO_->translation()).norm() > cfg_.behaviour.jump_gate_m &&
-      (obs.t_s - last_obs_t_ < cfg_.behaviour.jump_reset_s ||
-       std::abs(X_WO.translation().z() - X_WO_->translation().z()) > cfg_.behaviour.jump_gate_m)) {
+      obs.t_s - last_obs_t_ < cfg_.behaviour.jump_reset_s) {
     if (jumps_rejected_++ == 0)
       log::warn("behaviour: observation {:.2f} m from the marker estimate ignored (jump gate {:.2f} m; counted, logged once)",
                 (X_WO.translation() - X_WO_->translation()).norm(), cfg_.behaviour.jump_gate_m);

@@ -11,7 +11,7 @@
 //   within two steps of the stand point with no grasp by the last estimate: UNREACHABLE;
 //   FAILED when an arm/gripper motion does not complete or the grasp cannot be verified.
 // Found with the simulator (issue 5): observations far from the estimate are ignored (jump
-// gate; re-acquisition only at the same height), the stand point is planned along the line
+// gate, reset after behaviour.jump_reset_s), the stand point is planned along the line
 // of sight while far, no step ends in front of the box nearer than walk.min_face_distance_m
 // (the table), a grasp needs the arm clear of the table top on a straight approach, and
 // flapping between APPROACH and SEARCH without a step for search.timeout_s ends the run.

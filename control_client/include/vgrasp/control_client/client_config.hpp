@@ -75,9 +75,8 @@ struct BehaviourConfig {
   /// is a jump the robot's own motion cannot explain (e.g. a smaller red object while the
   /// target is out of view): ignored, counted, logged once...
   double jump_gate_m = 0.25;
-  /// ...unless nothing but such observations arrived for this long and the new one is at
-  /// the same height (within jump_gate_m): then the estimate is reset to it (the box was
-  /// really moved along its table).
+  /// ...unless nothing but such observations arrived for this long: then the estimate is
+  /// reset to the new one (the target was really moved, or the first one was not it).
   double jump_reset_s = 3.0;
 };
 
