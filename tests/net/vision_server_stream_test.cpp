@@ -145,8 +145,9 @@ TEST_F(MisbehavingClient, WrongMajorVersionGetsAnErrorNamingBothVersionsAndIsDro
   auto err = error_reply(bad);
   ASSERT_TRUE(err);
   EXPECT_EQ(err->error().code(), v1::PROTOCOL_VERSION_MISMATCH);
-  EXPECT_THAT(err->error().message(), HasSubstr("peer speaks 2.0"));
-  EXPECT_THAT(err->error().message(), HasSubstr("speaks 1.0"));
+  const std::string minor = std::to_string(proto::kProtocolMinor);  // RawClient sends our minor version
+  EXPECT_THAT(err->error().message(), HasSubstr("peer speaks 2." + minor));
+  EXPECT_THAT(err->error().message(), HasSubstr("this side speaks 1." + minor));
   EXPECT_TRUE(err->error().fatal());
   EXPECT_TRUE(bad.closed_by_peer());
   expect_others_still_served(good);
