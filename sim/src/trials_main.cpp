@@ -17,6 +17,7 @@
 #include <thread>
 
 #include <CLI/CLI.hpp>
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -85,7 +86,12 @@ void draw_map(const std::string& path, const std::vector<Done>& done, const std:
     const int ox = margin + static_cast<int>(m) * (panel + margin) + panel / 2, oy = margin + panel - 10;
     auto px = [&](double x, double y) { return cv::Point(ox - static_cast<int>(y * scale), oy - static_cast<int>(x * scale)); };
     cv::rectangle(img, {ox - panel / 2, margin}, {ox + panel / 2, margin + panel}, {200, 200, 200});
-    for (double r = 0.5; r <= 2.51; r += 0.5) cv::circle(img, px(0, 0), static_cast<int>(r * scale), {225, 225, 225}, 1, cv::LINE_AA);
+    for (double r = 0.5; r <= 2.51; r += 0.5) {  // range arcs over the +-50 deg sector (forward is up)
+      const int rp = static_cast<int>(r * scale);
+      cv::ellipse(img, px(0, 0), {rp, rp}, 0, -140, -40, {225, 225, 225}, 1, cv::LINE_AA);
+      cv::putText(img, fmt::format("{:.1f} m", r), px(r, 0) + cv::Point(3, -3), cv::FONT_HERSHEY_SIMPLEX, 0.35,
+                  {160, 160, 160}, 1, cv::LINE_AA);
+    }
     for (double b : {-40.0, 40.0}) {
       const double a = control::deg2rad(b);
       cv::line(img, px(0, 0), px(2.6 * std::cos(a), 2.6 * std::sin(a)), {225, 225, 225}, 1, cv::LINE_AA);
