@@ -26,6 +26,17 @@ v1::SimOutcomeKind to_proto(OutcomeKind k) {
   return v1::OUTCOME_UNSPECIFIED;
 }
 
+v1::Envelope outcome_envelope(const Outcome& o) {
+  v1::Envelope e;
+  auto* m = e.mutable_sim_outcome();
+  m->set_kind(to_proto(o.kind));
+  m->set_detail(o.detail);
+  m->set_t_s(o.t_s);
+  m->set_steps(o.steps);
+  m->set_grasp_error_m(o.grasp_error_m);
+  return e;
+}
+
 }  // namespace
 
 SimServer::SimServer(asio::io_context& io, World& world, SimServerOptions options)
@@ -93,17 +104,7 @@ void SimServer::on_ready(const net::Session::Ptr& s) {
   } else {
     observers_.insert(s);
   }
-  if (world_.outcome() && outcome_sent_) {  // late joiner: tell it how the run ended
-    v1::Envelope e;
-    const Outcome& o = *world_.outcome();
-    auto* m = e.mutable_sim_outcome();
-    m->set_kind(to_proto(o.kind));
-    m->set_detail(o.detail);
-    m->set_t_s(o.t_s);
-    m->set_steps(o.steps);
-    m->set_grasp_error_m(o.grasp_error_m);
-    s->send(e);
-  }
+  if (world_.outcome() && outcome_sent_) s->send(outcome_envelope(*world_.outcome()));  // late joiner
 }
 
 void SimServer::on_closed(const net::Session::Ptr& s) {
@@ -204,14 +205,7 @@ void SimServer::flush_events() {
   if (world_.outcome() && !outcome_sent_) {
     outcome_sent_ = true;
     const Outcome& o = *world_.outcome();
-    v1::Envelope e;
-    auto* m = e.mutable_sim_outcome();
-    m->set_kind(to_proto(o.kind));
-    m->set_detail(o.detail);
-    m->set_t_s(o.t_s);
-    m->set_steps(o.steps);
-    m->set_grasp_error_m(o.grasp_error_m);
-    server_.broadcast(e);
+    server_.broadcast(outcome_envelope(o));
     if (options_.on_outcome) options_.on_outcome(o);
   }
 }
