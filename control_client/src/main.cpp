@@ -227,8 +227,6 @@ int main(int argc, char** argv) {
     if (lockstep) {
       // Tick when the state has arrived and the newest frame's observation too (or waited long enough).
       try_tick = [&] {
-        log::trace("lockstep: try_tick awaiting_state {} connected {} has_state {} frame {:.3f} obs {:.3f}", awaiting_state,
-                   sim->connected(), sim->has_state(), sim->last_frame_time_s(), last_obs_source_time);
         if (stopping || awaiting_state || !sim->connected()) return;
         if (sim->has_state() && link.connected() && sim->last_frame_time_s() > 0 &&
             sim->last_frame_time_s() > last_obs_source_time + 1e-9 &&
