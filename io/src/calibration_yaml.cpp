@@ -1,68 +1,26 @@
 #include "vgrasp/io/calibration_yaml.hpp"
 
-#include <filesystem>
 #include <stdexcept>
 
 #include <opencv2/core/persistence.hpp>
+
+#include "filestorage_util.hpp"
 
 namespace vgrasp::io {
 
 namespace {
 
-[[noreturn]] void fail(const std::string& path, const std::string& what) {
-  throw std::runtime_error(path + ": " + what);
-}
-
-int read_int(const cv::FileStorage& fs, const std::string& path, const char* key) {
-  const cv::FileNode n = fs[key];
-  if (n.empty()) fail(path, std::string(key) + ": missing (expected an integer)");
-  if (!n.isInt()) fail(path, std::string(key) + ": expected an integer");
-  return static_cast<int>(n);
-}
-
-cv::Mat read_mat(const cv::FileStorage& fs, const std::string& path, const char* key) {
-  const cv::FileNode n = fs[key];
-  if (n.empty()) fail(path, std::string(key) + ": missing (expected an opencv-matrix)");
-  // Check the declared shape before OpenCV allocates rows x cols (found by the fuzzer:
-  // a corrupted "cols" made it try to allocate tens of GiB).
-  if (!n.isMap() || !n["rows"].isInt() || !n["cols"].isInt() || !n["data"].isSeq())
-    fail(path, std::string(key) + ": expected an opencv-matrix with integer rows and cols and a data list");
-  const int rows = static_cast<int>(n["rows"]), cols = static_cast<int>(n["cols"]);
-  if (rows < 1 || cols < 1 || rows > 16 || cols > 16)
-    fail(path, std::string(key) + ": expected 1..16 rows and cols, got " + std::to_string(rows) + "x" +
-                   std::to_string(cols));
-  if (n["data"].size() != static_cast<std::size_t>(rows * cols))
-    fail(path, std::string(key) + ": data has " + std::to_string(n["data"].size()) + " values, expected rows*cols = " +
-                   std::to_string(rows * cols));
-  cv::Mat m;
-  try {
-    n >> m;
-  } catch (const cv::Exception& e) {
-    fail(path, std::string(key) + ": malformed opencv-matrix (" + e.msg + ")");
-  }
-  if (m.empty()) fail(path, std::string(key) + ": expected an opencv-matrix with rows, cols, dt and data");
-  m.convertTo(m, CV_64F);
-  return m;
-}
+using detail::fail;
+using detail::read_int;
+using detail::read_mat;
 
 CameraCalibrationFile read_fields(const cv::FileStorage& fs, const std::string& path);
 
 }  // namespace
 
 CameraCalibrationFile load_camera_calibration(const std::string& path) {
-  if (!std::filesystem::exists(path)) fail(path, "file not found");
   cv::FileStorage fs;
-  try {
-    if (!fs.open(path, cv::FileStorage::READ)) fail(path, "cannot be opened as OpenCV FileStorage YAML");
-  } catch (const cv::Exception& e) {
-    fail(path, "not valid OpenCV FileStorage YAML (" + e.msg + ")");
-  } catch (const std::runtime_error&) {
-    throw;  // ours, from fail()
-  } catch (const std::exception& e) {
-    // OpenCV 4.6's parser can also throw std::length_error on corrupted directives (fuzzer finding).
-    fail(path, std::string("not valid OpenCV FileStorage YAML (") + e.what() + ")");
-  }
-  if (!fs.root().isMap()) fail(path, "expected a YAML mapping of calibration fields at the top level");
+  detail::open_read(fs, path, path, false);
   try {
     return read_fields(fs, path);
   } catch (const cv::Exception& e) {

@@ -437,4 +437,38 @@ VertexFeature vertex_from_rects(const cv::Mat& gray, const std::vector<cv::Rect>
   return v;
 }
 
+double sampson_distance(const Mat3& Q, const Vec2& p) {
+  const Eigen::Vector3d x = p.homogeneous();
+  const double g = 2 * (Q * x).head<2>().norm();
+  return g > 0 ? x.dot(Q * x) / g : 0.0;
+}
+
+std::optional<Ellipse2> fit_ellipse_trimmed(const std::vector<Vec2>& points, double min_band, int iterations,
+                                            std::vector<Vec2>* inliers) {
+  std::vector<Vec2> kept = points;
+  std::optional<Ellipse2> E = fit_ellipse(kept);
+  for (int it = 0; E && it < iterations; ++it) {
+    std::vector<double> d(points.size());
+    for (size_t i = 0; i < points.size(); ++i) d[i] = std::abs(sampson_distance(E->Q, points[i]));
+    std::vector<double> sorted = d;
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    const double med = sorted[sorted.size() / 2];
+    for (double& x : sorted) x = std::abs(x - med);
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    const double band = std::max(min_band, med + 3 * 1.4826 * sorted[sorted.size() / 2]);
+    std::vector<Vec2> next;
+    for (size_t i = 0; i < points.size(); ++i)
+      if (d[i] <= band) next.push_back(points[i]);
+    if (next.size() < 6) break;
+    const bool same = next.size() == kept.size();
+    kept = std::move(next);
+    auto refit = fit_ellipse(kept);
+    if (!refit) break;
+    E = refit;
+    if (same) break;
+  }
+  if (E && inliers) *inliers = kept;
+  return E;
+}
+
 }  // namespace vgrasp::stereo

@@ -91,6 +91,18 @@ struct Ellipse2 {
 /// conic is not an ellipse.
 std::optional<Ellipse2> fit_ellipse(const std::vector<Vec2>& points);
 
+/// First-order geometric (Sampson) distance of x to the conic Q (Q's units).
+double sampson_distance(const Mat3& Q, const Vec2& x);
+
+/// An ellipse outline is often split into several edge chains (occlusion,
+/// contact with another surface) and a rectangle can catch a few foreign
+/// edges (e.g. a cylinder's silhouette lines leaving its cap): fit all the
+/// points, then repeatedly keep those within max(min_band, robust band)
+/// of the current fit (Sampson distance; median + 3·1.4826·MAD) and refit. `inliers` (optional)
+/// receives the kept points. std::nullopt as fit_ellipse.
+std::optional<Ellipse2> fit_ellipse_trimmed(const std::vector<Vec2>& points, double min_band = 1.0,
+                                            int iterations = 6, std::vector<Vec2>* inliers = nullptr);
+
 /// Geometry of the conic Q; std::nullopt when it is not a real ellipse.
 std::optional<Ellipse2> ellipse_from_conic(const Mat3& Q);
 

@@ -1,0 +1,205 @@
+// model: human-assisted stereo modelling (the paper "Human-assisted virtual
+// environment modeling for robots"), from an operator script.
+//   model run scripts/examples/stereo/desk.yaml --out reports/model
+//   model example DIR [--rig paper|opencv]    # renders a stereo data set + its script
+//   model interactive --left L.png --right R.png --calibration C.yaml --save S.yaml
+// `run` writes scene.json, scene.gltf, <view>_{left,right}_overlay.png and
+// view.png (the modelled scene with the robot) and prints one line per
+// object. Exit 0 when every object was modelled, 2 when some were not (the
+// rest of the scene is still written), 1 when the script or calibration is
+// unusable.
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include "interactive.hpp"
+#include "vgrasp/io/model_inputs.hpp"
+#include "vgrasp/io/operator_script_yaml.hpp"
+#include "vgrasp/io/scene_export.hpp"
+#include "vgrasp/io/stereo_calibration_yaml.hpp"
+#include "vgrasp/stereo/example_scene.hpp"
+#include "vgrasp/stereo/scene_render.hpp"
+
+namespace fs = std::filesystem;
+using namespace vgrasp;
+using namespace vgrasp::stereo;
+
+namespace {
+
+void write_png(const fs::path& p, const cv::Mat& img) {
+  if (!cv::imwrite(p.string(), img)) throw std::runtime_error(p.string() + ": cannot be written");
+}
+
+std::string dims_text(const ObjectResult& o) {
+  std::string s;
+  for (const Primitive& p : o.primitives) {
+    if (o.primitives.size() > 1) s += p.name.substr(p.name.find('/') + 1) + ": ";
+    for (const auto& [k, v] : p.dimensions_m) s += fmt::format("{} {:.2f} mm  ", k, 1e3 * v);
+    if (o.primitives.size() > 1) s += "| ";
+    if (o.primitives.size() > 2) break;  // tables: top and one leg are enough on one line
+  }
+  return s;
+}
+
+// A view of the scene from behind and above view 0's cameras, with the robot beside it.
+cv::Mat scene_view(const Scene& scene, const StereoRig& rig, double robot_scale, const std::string& eye_text) {
+  std::vector<TriangleMesh> meshes = scene_meshes(scene);
+  Vec3 lo = Vec3::Constant(1e18), hi = Vec3::Constant(-1e18);
+  const Vec3 up = scene_up_from_cameras(rig);
+  double floor = 1e18;
+  for (const auto& m : meshes)
+    for (const Vec3& v : m.vertices_W) {
+      lo = lo.cwiseMin(v);
+      hi = hi.cwiseMax(v);
+      floor = std::min(floor, up.dot(v));
+    }
+  if (meshes.empty()) {
+    lo = hi = decompose(rig.left.P).p_WC + 0.3 * decompose(rig.left.P).optical_axis_W();
+    floor = up.dot(lo);
+  }
+  const Vec3 centre = 0.5 * (lo + hi);
+  const double R = std::max(0.05, 0.5 * (hi - lo).norm());
+  const Vec3 fwd_raw = decompose(rig.left.P).optical_axis_W();
+  const Vec3 fwd = (fwd_raw - fwd_raw.dot(up) * up).normalized();
+  const Vec3 right = fwd.cross(up);
+  // Floor frame: z = up, through the lowest modelled point.
+  Pose X_W_floor = Pose::Identity();
+  X_W_floor.linear() << right, fwd, up;
+  const Vec3 foot = centre + (floor - up.dot(centre)) * up;
+  X_W_floor.translation() = foot;
+  const double scale = robot_scale > 0 ? robot_scale : 2.0 * R;  // robot base ≈ the scene's size
+  Pose X_WR = Pose::Identity();
+  X_WR.linear() = X_W_floor.linear() * Eigen::AngleAxisd(-M_PI / 2, Vec3::UnitZ()).toRotationMatrix();
+  X_WR.translation() = foot + fwd * (R + 0.35 * scale) + right * 0.3 * R;
+  for (auto& m : robot_meshes(X_WR, scale)) meshes.push_back(std::move(m));
+  Vec3 eye = centre - fwd * 4.5 * R + up * 3.0 * R - right * 2.5 * R;
+  if (!eye_text.empty()) {
+    double x, y, z;
+    if (std::sscanf(eye_text.c_str(), "%lf,%lf,%lf", &x, &y, &z) != 3)
+      throw std::runtime_error("--view-eye: expected X,Y,Z in metres (scene frame), got '" + eye_text + "'");
+    eye = Vec3(x, y, z);
+  }
+  const ViewCamera cam = look_at(eye, centre + fwd * 0.4 * R, up, 55.0 * M_PI / 180, 960, 720);
+  return render_view(meshes, cam, std::max(0.01, 0.5 * R), X_W_floor);
+}
+
+int run(const std::string& script_path, const std::string& out_dir, const std::string& calib_override,
+        double robot_scale, const std::string& eye, bool quiet) {
+  OperatorScript script;
+  StereoRig rig;
+  const fs::path base = fs::path(script_path).parent_path();
+  try {
+    script = io::load_operator_script(script_path);
+    const fs::path calib = calib_override.empty() ? base / script.calibration : fs::path(calib_override);
+    rig = io::load_stereo_calibration(calib.string());
+  } catch (const std::exception& e) {
+    std::cerr << "model: " << e.what() << "\n";
+    return 1;
+  }
+  const std::vector<ViewImages> images = io::load_view_images(script, base.string());
+  const Scene scene = build_scene(script, images, rig);
+  fs::create_directories(out_dir);
+  const fs::path out(out_dir);
+  io::save_json((out / "scene.json").string(), io::scene_to_json(scene, rig));
+  io::save_gltf((out / "scene.gltf").string(), scene.name, scene_meshes(scene));
+  for (size_t k = 0; k < script.views.size(); ++k)
+    for (int i = 0; i < 2; ++i) {
+      if (images[k].image[i].empty()) continue;
+      // Overlays in the view's own world: the local objects, before registration.
+      const cv::Mat ov = draw_overlay(images[k].image[i], i, scene.local_objects[k], rig);
+      write_png(out / (script.views[k].name + (i ? "_right" : "_left") + "_overlay.png"), ov);
+    }
+  write_png(out / "view.png", scene_view(scene, rig, robot_scale, eye));
+  if (!quiet) {
+    std::cout << fmt::format("scene '{}': {}/{} objects modelled, {} views\n", scene.name, scene.objects_ok(),
+                             scene.objects.size(), scene.views.size());
+    for (const ObjectResult& o : scene.objects)
+      std::cout << fmt::format("  {:<10} {:<9} {}\n", o.name, to_string(o.type), o.ok ? dims_text(o) : "FAILED: " + o.error);
+    for (const ViewResult& v : scene.views)
+      if (v.registration && v.ok)
+        std::cout << fmt::format("  view '{}' registered to the previous one by {}{} from {} points: residual rms {:.3f} mm, max {:.3f} mm\n",
+                                 v.name, v.registration->method == RegistrationMethod::kCayley ? "Cayley" : "SVD",
+                                 v.registration->fell_back ? " (Cayley singular, fell back)" : "",
+                                 v.common_points.size(), 1e3 * v.registration->rms_m, 1e3 * v.registration->max_m);
+    for (const SizeCheckResult& c : scene.size_checks)
+      if (c.ok)
+        std::cout << fmt::format("  known size {}.{}: {:.3f} mm measured, {:.3f} mm known, error {:+.3f} mm ({:+.3f} %)\n",
+                                 c.known.object, c.known.dimension, 1e3 * c.measured_m, 1e3 * c.known.value_m,
+                                 1e3 * c.error_m, 100 * c.relative_error);
+    for (const MatingCheck& m : scene.mating)
+      if (m.ok)
+        std::cout << fmt::format("  mating '{}': distance {:.2f} mm, normal angle {:.2f} deg, {}\n", m.name,
+                                 1e3 * m.result.distance_m, m.result.normal_angle_rad * 180 / M_PI,
+                                 m.result.can_insert ? "can insert" : "cannot insert yet");
+    for (const std::string& e : scene.errors) std::cout << "  error: " << e << "\n";
+    std::cout << "wrote " << (out / "scene.json").string() << ", scene.gltf, overlays and view.png\n";
+  }
+  return scene.errors.empty() ? 0 : 2;
+}
+
+int example(const std::string& dir, const std::string& rig_name, unsigned seed) {
+  ExampleOptions opt;
+  if (rig_name == "paper") opt.rig = ExampleRig::kPaper;
+  else if (rig_name == "opencv") opt.rig = ExampleRig::kOpenCv;
+  else {
+    std::cerr << "model example: --rig: expected paper or opencv, got '" << rig_name << "'\n";
+    return 1;
+  }
+  opt.seed = seed;
+  const ExampleScene ex = make_example_scene(opt);
+  fs::create_directories(dir);
+  const fs::path out(dir);
+  io::save_stereo_calibration((out / ex.script.calibration).string(), ex.rig);
+  for (size_t k = 0; k < ex.script.views.size(); ++k)
+    for (int i = 0; i < 2; ++i) write_png(out / ex.script.views[k].image[i], ex.images[k].image[i]);
+  io::save_operator_script((out / "scene.yaml").string(), ex.script);
+  std::cout << "wrote " << (out / "scene.yaml").string() << " with its calibration and "
+            << 2 * ex.script.views.size() << " images\n";
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"vgrasp model: human-assisted stereo modelling from an operator script"};
+  app.require_subcommand(1);
+  std::string script, out = "model_out", calib, eye;
+  double robot_scale = 0;
+  bool quiet = false;
+  auto* run_cmd = app.add_subcommand("run", "model the scene an operator script describes");
+  run_cmd->add_option("script", script, "operator script (YAML)")->required();
+  run_cmd->add_option("-o,--out", out, "output folder")->capture_default_str();
+  run_cmd->add_option("--calibration", calib, "stereo calibration file (default: the script's)");
+  run_cmd->add_option("--robot-scale", robot_scale, "robot size in the view (1 = 0.5 m base; default: scene-sized)");
+  run_cmd->add_option("--view-eye", eye, "viewpoint X,Y,Z (metres, scene frame) of view.png");
+  run_cmd->add_flag("-q,--quiet", quiet, "print nothing but errors");
+
+  std::string dir, rig = "paper";
+  unsigned seed = 1;
+  auto* ex_cmd = app.add_subcommand("example", "render a stereo data set with its calibration and operator script");
+  ex_cmd->add_option("dir", dir, "output folder")->required();
+  ex_cmd->add_option("--rig", rig, "paper (the paper's H_L/H_R) or opencv (distorted 640x480 pair)")->capture_default_str();
+  ex_cmd->add_option("--seed", seed, "noise seed")->capture_default_str();
+
+  model_tool::InteractiveOptions iopt;
+  auto* int_cmd = app.add_subcommand("interactive", "mark rectangles on a stereo pair in a window and save the script");
+  int_cmd->add_option("--left", iopt.left, "left image")->required();
+  int_cmd->add_option("--right", iopt.right, "right image")->required();
+  int_cmd->add_option("--calibration", iopt.calibration, "stereo calibration file")->required();
+  int_cmd->add_option("--save", iopt.script_out, "operator script to write")->required();
+  int_cmd->add_option("--script", iopt.script_in, "operator script to continue from");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (*run_cmd) return run(script, out, calib, robot_scale, eye, quiet);
+    if (*ex_cmd) return example(dir, rig, seed);
+    if (*int_cmd) return model_tool::run_interactive(iopt);
+  } catch (const std::exception& e) {
+    std::cerr << "model: " << e.what() << "\n";
+    return 1;
+  }
+  return 1;
+}
