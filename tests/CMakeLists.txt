@@ -38,6 +38,14 @@ if(NOT VGRASP_COMMON_ONLY)
     DEPS vgrasp::io vgrasp::vision opencv_imgcodecs LABELS integration TIMEOUT 120)
   target_compile_definitions(calibrate_tool_test PRIVATE VGRASP_CALIBRATE_BIN="$<TARGET_FILE:calibrate>")
   add_dependencies(calibrate_tool_test calibrate)
+  vgrasp_add_test(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/tools/model_tool_test.cpp
+    DEPS nlohmann_json::nlohmann_json LABELS integration TIMEOUT 120)
+  target_compile_definitions(model_tool_test PRIVATE VGRASP_MODEL_BIN="$<TARGET_FILE:model>")
+  add_dependencies(model_tool_test model)
+  # The example that ships with the repository, in one line (README).
+  add_test(NAME model_shipped_example
+    COMMAND model run ${PROJECT_SOURCE_DIR}/examples/stereo/scene.yaml --out ${PROJECT_BINARY_DIR}/model_example_out)
+  set_tests_properties(model_shipped_example PROPERTIES LABELS integration TIMEOUT 60)
 endif()
 
 if(NOT VGRASP_COMMON_ONLY)

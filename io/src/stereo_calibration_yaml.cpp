@@ -67,7 +67,14 @@ stereo::StereoRig read_rig(const cv::FileStorage& fs, const std::string& name) {
   rig.left.intrinsics = read_intrinsics(fs, name, "L", rig.width, rig.height);
   rig.right.intrinsics = read_intrinsics(fs, name, "R", rig.width, rig.height);
   rig.rms_px = detail::read_real_or(fs, name, "rms", -1);
-  if (const std::string e = stereo::validate(rig); !e.empty()) fail(name, e);
+  if (std::string e = stereo::validate(rig); !e.empty()) {
+    // Name the file's fields, not the struct's.
+    for (const auto& [from, to] : {std::pair<std::string, std::string>{"left.P:", "P_L:"}, {"right.P:", "P_R:"},
+                                   {"left.intrinsics:", "camera_matrix_L/distortion_coefficients_L:"},
+                                   {"right.intrinsics:", "camera_matrix_R/distortion_coefficients_R:"}})
+      if (e.rfind(from, 0) == 0) e = to + e.substr(from.size());
+    fail(name, e);
+  }
   return rig;
 }
 

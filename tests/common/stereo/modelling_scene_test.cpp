@@ -5,6 +5,8 @@
 // the scene is still produced.
 #include <cmath>
 #include <cstdio>
+#include <map>
+#include <stdexcept>
 
 #include <gtest/gtest.h>
 
@@ -78,6 +80,166 @@ TEST_P(ModellingScene, EveryPrimitiveMatchesTheGroundTruth) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Rigs, ModellingScene, ::testing::Values(ExampleRig::kPaper, ExampleRig::kOpenCv));
+
+}  // namespace
+}  // namespace vgrasp::stereo
+
+namespace vgrasp::stereo {
+namespace {
+
+ObjectSpec& object_named(OperatorScript& s, const std::string& name, const std::string& view = "front") {
+  for (auto& o : s.objects)
+    if (o.name == name && o.view == view) return o;
+  throw std::logic_error("no object " + name);
+}
+
+TEST(ModellingSceneErrors, RectangleOutsideTheImageFailsThatObjectOnlyAndNamesIt) {
+  ExampleScene ex = make_example_scene({});
+  object_named(ex.script, "box").vertices[1].rects[0][0].rect = cv::Rect(900, 700, 20, 20);
+  const Scene s = build_scene(ex.script, ex.images, ex.rig);
+  const ObjectResult* box = find(s, "box");
+  ASSERT_NE(box, nullptr);
+  // The turned view's box is still measured, so the merged box exists; the
+  // front one failed and says where.
+  bool named = false;
+  for (const auto& e : s.errors)
+    named = named || (e.find("object 'box'") != std::string::npos && e.find("vertex '2'") != std::string::npos &&
+                      e.find("left image, rectangle 1 [900, 700, 20, 20]") != std::string::npos &&
+                      e.find("outside") != std::string::npos);
+  EXPECT_TRUE(named) << (s.errors.empty() ? "no errors" : s.errors.front());
+  EXPECT_TRUE(find(s, "ball")->ok);
+  EXPECT_TRUE(find(s, "can")->ok);
+}
+
+TEST(ModellingSceneErrors, NoEdgeInARectangleAndParallelLinesAreNamed) {
+  ExampleOptions opt;
+  opt.two_views = false;
+  ExampleScene ex = make_example_scene(opt);
+  // An empty patch of background for the first rectangle of vertex 1 (right image).
+  object_named(ex.script, "box").vertices[0].rects[1][0].rect = cv::Rect(600, 440, 30, 30);
+  // A second box whose vertex 1 has the same edge rectangle twice (parallel lines).
+  ObjectSpec twin = object_named(ex.script, "box");
+  twin.name = "box_twin";
+  twin.vertices = object_named(ex.script, "box").vertices;
+  twin.vertices[0] = ex.script.objects[0].vertices[2];
+  twin.vertices[0].rects[0] = {twin.vertices[0].rects[0][0], twin.vertices[0].rects[0][0]};
+  twin.vertices[0].name = "1";
+  ex.script.objects.push_back(twin);
+  const Scene s = build_scene(ex.script, ex.images, ex.rig);
+  const ObjectResult* box = find(s, "box");
+  ASSERT_TRUE(box && !box->ok);
+  EXPECT_NE(box->error.find("vertex '1', right image, rectangle 1 [600, 440, 30, 30]: no edge"), std::string::npos)
+      << box->error;
+  const ObjectResult* twin_r = find(s, "box_twin");
+  ASSERT_TRUE(twin_r && !twin_r->ok);
+  EXPECT_NE(twin_r->error.find("the lines do not intersect"), std::string::npos) << twin_r->error;
+  EXPECT_TRUE(find(s, "ball")->ok);
+  EXPECT_TRUE(find(s, "can")->ok);
+  // The failed rectangle is kept for the overlay, marked failed.
+  bool traced = false;
+  for (const auto& t : box->features) traced = traced || (t.rect == cv::Rect(600, 440, 30, 30) && t.status != FeatureStatus::kOk);
+  EXPECT_TRUE(traced);
+}
+
+TEST(ModellingSceneErrors, MissingImageFailsItsViewsObjectsWithTheReason) {
+  ExampleScene ex = make_example_scene({});
+  ex.images[1].image[1].release();
+  ex.images[1].missing_reason[1] = "turned_right.png: file not found";
+  const Scene s = build_scene(ex.script, ex.images, ex.rig);
+  // Front view: everything modelled. Turned view: nothing measured, cannot be placed.
+  EXPECT_EQ(s.objects_ok(), 3);
+  EXPECT_FALSE(s.views[1].ok);
+  bool named = false;
+  for (const auto& e : s.errors) named = named || e.find("right image: no image (turned_right.png: file not found)") != std::string::npos;
+  EXPECT_TRUE(named);
+  EXPECT_EQ(find(s, "box")->seen_in_views.size(), 1u);
+}
+
+TEST(ModellingSceneErrors, UnknownViewAndShapeMismatchAreReported) {
+  ExampleOptions opt;
+  opt.two_views = false;
+  ExampleScene ex = make_example_scene(opt);
+  ex.script.objects[1].view = "nowhere";
+  ex.script.objects[2].ellipses.pop_back();  // a cylinder with one end
+  const Scene s = build_scene(ex.script, ex.images, ex.rig);
+  ASSERT_EQ(s.objects.size(), 3u);
+  EXPECT_TRUE(find(s, "box")->ok);
+  EXPECT_NE(find(s, "ball")->error.find("unknown view 'nowhere'"), std::string::npos);
+  EXPECT_NE(find(s, "can")->error.find("expected 0 vertices and 2 ellipses"), std::string::npos);
+}
+
+TEST(ModellingScene, SvdRegistrationAgreesWithCayleyOnTheExample) {
+  ExampleScene ex = make_example_scene({});
+  const Scene a = build_scene(ex.script, ex.images, ex.rig);
+  ex.script.registration = RegistrationChoice::kSvd;
+  const Scene b = build_scene(ex.script, ex.images, ex.rig);
+  ASSERT_TRUE(a.views[1].ok && b.views[1].ok);
+  EXPECT_EQ(b.views[1].registration->method, RegistrationMethod::kSvd);
+  EXPECT_LT((a.views[1].X_scene_view.translation() - b.views[1].X_scene_view.translation()).norm(), 0.2e-3);
+  EXPECT_LT(rotation_angle_between(a.views[1].X_scene_view, b.views[1].X_scene_view), 0.1 * M_PI / 180);
+}
+
+TEST(ModellingScene, PartMatingAndPointDistancesRunOnTheMergedScene) {
+  ExampleOptions opt;
+  opt.two_views = false;
+  ExampleScene ex = make_example_scene(opt);
+  // Two `points` objects: the box's top-face vertices 1 2 3, twice.
+  ObjectSpec peg{"peg", PrimitiveType::kPoints, "", "front", ex.script.objects[0].edges, {}, {}};
+  for (int k = 0; k < 3; ++k) peg.vertices.push_back(ex.script.objects[0].vertices[k]);
+  ObjectSpec hole = peg;
+  hole.name = "hole";
+  ex.script.objects.push_back(peg);
+  ex.script.objects.push_back(hole);
+  ex.script.mating.push_back(MatingSpec{"insert", "peg", "hole", 0.0});
+  ex.script.known_sizes = {{"peg", "1-2", ex.truth.box.size_m.x()}};
+  const Scene s = build_scene(ex.script, ex.images, ex.rig);
+  ASSERT_EQ(s.mating.size(), 1u);
+  ASSERT_TRUE(s.mating[0].ok) << s.mating[0].error;
+  EXPECT_NEAR(s.mating[0].result.distance_m, 0.0, 1e-9);
+  EXPECT_NEAR(s.mating[0].result.normal_angle_rad, 0.0, 1e-9);
+  ASSERT_TRUE(s.size_checks[0].ok) << s.size_checks[0].error;
+  EXPECT_LT(std::abs(s.size_checks[0].error_m), 0.6e-3);
+}
+
+TEST(SceneRender, MeshesAreClosedAndTheViewShowsThem) {
+  ExampleOptions opt;
+  opt.two_views = false;
+  const ExampleScene ex = make_example_scene(opt);
+  const Scene s = build_scene(ex.script, ex.images, ex.rig);
+  const auto meshes = scene_meshes(s, 24);
+  ASSERT_EQ(meshes.size(), 3u);
+  for (const auto& m : meshes) {
+    double volume = 0;  // divergence theorem: positive for outward orientation
+    for (const auto& t : m.triangles)
+      volume += m.vertices_W[t[0]].dot(m.vertices_W[t[1]].cross(m.vertices_W[t[2]])) / 6;
+    EXPECT_GT(volume, 0) << m.name;
+  }
+  // The box is closed: every directed edge once, and its reverse once.
+  std::map<std::pair<int, int>, int> edges;
+  for (const auto& t : meshes[0].triangles)
+    for (int k = 0; k < 3; ++k) ++edges[{t[k], t[(k + 1) % 3]}];
+  for (const auto& [e, n] : edges) {
+    EXPECT_EQ(n, 1);
+    EXPECT_EQ(edges.count({e.second, e.first}), 1u);
+  }
+  const auto& box = std::get<Cuboid>(find(s, "box")->primitives[0].geometry);
+  double vol = 0;
+  for (const auto& t : meshes[0].triangles)
+    vol += meshes[0].vertices_W[t[0]].dot(meshes[0].vertices_W[t[1]].cross(meshes[0].vertices_W[t[2]])) / 6;
+  EXPECT_NEAR(vol, box.size_m.prod(), 1e-3 * box.size_m.prod());
+  // A view from the left camera's centre sees the box where the left image does.
+  const CameraDecomposition d = decompose(ex.rig.left.P);
+  ViewCamera cam;
+  cam.K = d.K;
+  cam.X_WC = d.X_WC;
+  cam.width = ex.rig.width;
+  cam.height = ex.rig.height;
+  const cv::Mat img = render_view({meshes[0]}, cam);
+  const Vec2 c = project(ex.rig.left.P, box.X_WO.translation());
+  const cv::Vec3b centre_px = img.at<cv::Vec3b>(cvRound(c.y()), cvRound(c.x()));
+  const cv::Vec3b corner_px = img.at<cv::Vec3b>(2, 2);
+  EXPECT_NE(centre_px, corner_px);  // box colour vs background
+}
 
 }  // namespace
 }  // namespace vgrasp::stereo

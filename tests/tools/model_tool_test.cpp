@@ -1,0 +1,86 @@
+// The model tool end to end: `model example` renders a data set, `model run`
+// models it and writes scene.json, scene.gltf, overlays and the view; broken
+// inputs give the documented exit codes with the rest of the scene written.
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "../support/temp_dir.hpp"
+
+namespace vgrasp {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+
+class ModelTool : public testing::TempDirTest {
+ protected:
+  int run(const std::string& args, std::string* out = nullptr, const std::string& env = "") {
+    const fs::path log = dir_ / "log.txt";
+    const int rc = std::system((env + " " + VGRASP_MODEL_BIN + " " + args + " > " + log.string() + " 2>&1").c_str());
+    if (out) {
+      std::ifstream f(log);
+      *out = std::string(std::istreambuf_iterator<char>(f), {});
+    }
+    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+  }
+  nlohmann::json scene(const fs::path& out) {
+    std::ifstream f(out / "scene.json");
+    return nlohmann::json::parse(f);
+  }
+};
+
+TEST_F(ModelTool, ExampleThenRunWritesEverything) {
+  std::string out;
+  ASSERT_EQ(run("example " + (dir_ / "ex").string(), &out), 0) << out;
+  ASSERT_EQ(run("run " + (dir_ / "ex" / "scene.yaml").string() + " --out " + (dir_ / "out").string(), &out), 0) << out;
+  EXPECT_THAT(out, HasSubstr("3/3 objects modelled"));
+  for (const char* f : {"scene.json", "scene.gltf", "view.png", "front_left_overlay.png", "front_right_overlay.png",
+                        "turned_left_overlay.png", "turned_right_overlay.png"})
+    EXPECT_TRUE(fs::exists(dir_ / "out" / f)) << f;
+  const auto j = scene(dir_ / "out");
+  EXPECT_EQ(j["objects_ok"], 3);
+  for (const auto& c : j["size_checks"]) EXPECT_LT(std::abs(c["error_m"].get<double>()), 0.6e-3) << c.dump();
+}
+
+TEST_F(ModelTool, MissingImageStillWritesTheRestAndExitsTwo) {
+  std::string out;
+  ASSERT_EQ(run("example " + (dir_ / "ex").string(), &out), 0) << out;
+  fs::remove(dir_ / "ex" / "turned_right.png");
+  EXPECT_EQ(run("run " + (dir_ / "ex" / "scene.yaml").string() + " --out " + (dir_ / "out").string(), &out), 2) << out;
+  EXPECT_THAT(out, HasSubstr("turned_right.png: file not found"));
+  const auto j = scene(dir_ / "out");
+  EXPECT_EQ(j["objects_ok"], 3);  // all measured in the front view
+  EXPECT_FALSE(j["views"][1]["ok"].get<bool>());
+}
+
+TEST_F(ModelTool, UnusableScriptOrCalibrationExitsOneNamingTheProblem) {
+  std::string out;
+  ASSERT_EQ(run("example " + (dir_ / "ex").string(), &out), 0) << out;
+  std::ofstream(dir_ / "bad.yaml") << "format: vgrasp.operator_script/1\ncalibration: ex/stereo_calibration.yaml\n"
+                                      "views: [{name: v, left: a.png, right: b.png}]\nobjects: [{name: x, type: blob}]\n";
+  EXPECT_EQ(run("run " + (dir_ / "bad.yaml").string() + " --out " + (dir_ / "out").string(), &out), 1);
+  EXPECT_THAT(out, HasSubstr("bad.yaml: objects[0].type: unknown type 'blob'"));
+  EXPECT_EQ(run("run " + (dir_ / "ex" / "scene.yaml").string() + " --calibration " + (dir_ / "nope.yaml").string(), &out), 1);
+  EXPECT_THAT(out, HasSubstr("nope.yaml: file not found"));
+}
+
+TEST_F(ModelTool, InteractiveWithoutADisplaySaysSo) {
+  std::string out;
+  ASSERT_EQ(run("example " + (dir_ / "ex").string(), &out), 0) << out;
+  const std::string ex = (dir_ / "ex").string();
+  EXPECT_EQ(run("interactive --left " + ex + "/front_left.png --right " + ex + "/front_right.png --calibration " + ex +
+                    "/stereo_calibration.yaml --save " + (dir_ / "s.yaml").string(),
+                &out, "env -u DISPLAY -u WAYLAND_DISPLAY"),
+            3);
+  EXPECT_THAT(out, HasSubstr("no display"));
+}
+
+}  // namespace
+}  // namespace vgrasp
