@@ -3,6 +3,8 @@
 //   model run scripts/examples/stereo/desk.yaml --out reports/model
 //   model example DIR [--rig paper|opencv]    # renders a stereo data set + its script
 //   model interactive --left L.png --right R.png --calibration C.yaml --save S.yaml
+//   model calibrate --left L*.png --right R*.png --board 9x6 --square 0.025 -o C.yaml
+//   model calibrate --points plate.csv --size 640x480 [--h34] -o C.yaml
 // `run` writes scene.json, scene.gltf, <view>_{left,right}_overlay.png and
 // view.png (the modelled scene with the robot) and prints one line per
 // object. Exit 0 when every object was modelled, 2 when some were not (the
@@ -10,6 +12,7 @@
 // unusable.
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 
 #include <CLI/CLI.hpp>
@@ -23,6 +26,7 @@
 #include "vgrasp/io/stereo_calibration_yaml.hpp"
 #include "vgrasp/stereo/example_scene.hpp"
 #include "vgrasp/stereo/scene_render.hpp"
+#include "vgrasp/stereo/stereo_calibration.hpp"
 
 namespace fs = std::filesystem;
 using namespace vgrasp;
@@ -162,6 +166,71 @@ int example(const std::string& dir, const std::string& rig_name, unsigned seed) 
   return 0;
 }
 
+// `model calibrate`: either route into one stereo calibration file.
+struct CalibrateArgs {
+  std::vector<std::string> left, right;
+  std::string points, output = "stereo_calibration.yaml", board = "9x6", size = "640x480";
+  double square_m = 0.025;
+  bool h34 = false;
+};
+
+int calibrate(const CalibrateArgs& a) {
+  if (!a.points.empty()) {
+    // CSV lines "L|R, x, y, z, u, v" (metres, pixels); '#' comments.
+    std::ifstream f(a.points);
+    if (!f) throw std::runtime_error(a.points + ": cannot be read");
+    std::vector<Vec3> pw[2];
+    std::vector<Vec2> uv[2];
+    std::string line;
+    for (int n = 1; std::getline(f, line); ++n) {
+      if (line.empty() || line[0] == '#') continue;
+      char cam = 0;
+      double x, y, z, u, v;
+      if (std::sscanf(line.c_str(), " %c , %lf , %lf , %lf , %lf , %lf", &cam, &x, &y, &z, &u, &v) != 6 ||
+          (cam != 'L' && cam != 'R') || !std::isfinite(x + y + z + u + v))
+        throw std::runtime_error(a.points + ":" + std::to_string(n) + ": expected 'L|R, x, y, z, u, v', got '" + line + "'");
+      pw[cam == 'R'].emplace_back(x, y, z);
+      uv[cam == 'R'].emplace_back(u, v);
+    }
+    int w = 0, h = 0;
+    if (std::sscanf(a.size.c_str(), "%dx%d", &w, &h) != 2 || w <= 0 || h <= 0)
+      throw std::runtime_error("--size: expected WIDTHxHEIGHT, got '" + a.size + "'");
+    const LinearStereoResult r = calibrate_stereo_linear(pw[0], uv[0], pw[1], uv[1], w, h,
+                                                         a.h34 ? LinearMethod::kH34 : LinearMethod::kNormalisedDlt);
+    for (int i = 0; i < 2; ++i) {
+      const CameraDecomposition& d = r.decomposition[i];
+      std::cout << fmt::format("{}: {} points, reprojection rms {:.3f} px max {:.3f} px; fx {:.1f} fy {:.1f} skew {:.2f} "
+                               "cx {:.1f} cy {:.1f} px; centre [{:.4f} {:.4f} {:.4f}] m\n",
+                               i ? "right" : "left", pw[i].size(), r.report[i].rms_px, r.report[i].max_px, d.K(0, 0),
+                               d.K(1, 1), d.K(0, 1), d.K(0, 2), d.K(1, 2), d.p_WC.x(), d.p_WC.y(), d.p_WC.z());
+    }
+    io::save_stereo_calibration(a.output, r.rig);
+  } else {
+    if (a.left.empty() || a.left.size() != a.right.size())
+      throw std::runtime_error("--left and --right: expected the same number (≥ 3) of chessboard images, got " +
+                               std::to_string(a.left.size()) + " and " + std::to_string(a.right.size()));
+    vision::CalibrationOptions opt;
+    if (std::sscanf(a.board.c_str(), "%dx%d", &opt.inner_cols, &opt.inner_rows) != 2)
+      throw std::runtime_error("--board: expected COLSxROWS (inner corners), got '" + a.board + "'");
+    opt.square_m = a.square_m;
+    if (const auto problem = opt.validate(); !problem.empty()) throw std::runtime_error(problem);
+    std::vector<cv::Mat> imgs[2];
+    for (int i = 0; i < 2; ++i)
+      for (const std::string& p : i ? a.right : a.left) {
+        imgs[i].push_back(cv::imread(p, cv::IMREAD_GRAYSCALE));
+        if (imgs[i].back().empty()) throw std::runtime_error(p + ": not a readable image");
+      }
+    const StereoChessboardResult r = calibrate_stereo_chessboard(imgs[0], imgs[1], opt);
+    if (!r.ok) throw std::runtime_error(r.error);
+    std::cout << fmt::format("{} pairs used; left rms {:.3f} px, right rms {:.3f} px, stereo rms {:.3f} px; baseline "
+                             "{:.2f} mm\n",
+                             r.pairs_used, r.left.rms_px, r.right.rms_px, r.rms_px, 1e3 * r.t_RL_m.norm());
+    io::save_stereo_calibration(a.output, r.rig, std::make_pair(r.R_RL, r.t_RL_m));
+  }
+  std::cout << "wrote " << a.output << "\n";
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -192,11 +261,22 @@ int main(int argc, char** argv) {
   int_cmd->add_option("--calibration", iopt.calibration, "stereo calibration file")->required();
   int_cmd->add_option("--save", iopt.script_out, "operator script to write")->required();
   int_cmd->add_option("--script", iopt.script_in, "operator script to continue from");
+  CalibrateArgs ca;
+  auto* cal_cmd = app.add_subcommand("calibrate", "stereo calibration: chessboard pairs (OpenCV) or 3-D/2-D points (DLT)");
+  cal_cmd->add_option("--left", ca.left, "left chessboard images");
+  cal_cmd->add_option("--right", ca.right, "right chessboard images (same poses, same order)");
+  cal_cmd->add_option("--board", ca.board, "inner corners COLSxROWS")->capture_default_str();
+  cal_cmd->add_option("--square", ca.square_m, "square side, metres")->capture_default_str();
+  cal_cmd->add_option("--points", ca.points, "CSV of 'L|R, x, y, z, u, v' (metres, pixels) instead of chessboards");
+  cal_cmd->add_option("--size", ca.size, "image size for --points, WIDTHxHEIGHT")->capture_default_str();
+  cal_cmd->add_flag("--h34", ca.h34, "the paper's 11-parameter fit (h34 = 1) instead of normalised DLT");
+  cal_cmd->add_option("-o,--output", ca.output, "stereo calibration YAML")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   try {
     if (*run_cmd) return run(script, out, calib, robot_scale, eye, quiet);
     if (*ex_cmd) return example(dir, rig, seed);
     if (*int_cmd) return model_tool::run_interactive(iopt);
+    if (*cal_cmd) return calibrate(ca);
   } catch (const std::exception& e) {
     std::cerr << "model: " << e.what() << "\n";
     return 1;

@@ -39,7 +39,7 @@ if(NOT VGRASP_COMMON_ONLY)
   target_compile_definitions(calibrate_tool_test PRIVATE VGRASP_CALIBRATE_BIN="$<TARGET_FILE:calibrate>")
   add_dependencies(calibrate_tool_test calibrate)
   vgrasp_add_test(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/tools/model_tool_test.cpp
-    DEPS nlohmann_json::nlohmann_json LABELS integration TIMEOUT 120)
+    DEPS vgrasp::io nlohmann_json::nlohmann_json LABELS integration TIMEOUT 120)
   target_compile_definitions(model_tool_test PRIVATE VGRASP_MODEL_BIN="$<TARGET_FILE:model>")
   add_dependencies(model_tool_test model)
   # The example that ships with the repository, in one line (README).

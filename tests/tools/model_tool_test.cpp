@@ -12,6 +12,8 @@
 #include <nlohmann/json.hpp>
 
 #include "../support/temp_dir.hpp"
+#include "vgrasp/io/stereo_calibration_yaml.hpp"
+#include "vgrasp/stereo/paper_constants.hpp"
 
 namespace vgrasp {
 namespace {
@@ -80,6 +82,27 @@ TEST_F(ModelTool, InteractiveWithoutADisplaySaysSo) {
                 &out, "env -u DISPLAY -u WAYLAND_DISPLAY"),
             3);
   EXPECT_THAT(out, HasSubstr("no display"));
+}
+
+TEST_F(ModelTool, CalibrateFromPlatePointsWritesTheRigFile) {
+  {
+    std::ofstream csv(dir_ / "plate.csv");
+    csv.precision(17);
+    csv << "# camera, x, y, z (m), u, v (px)\n";
+    for (const Vec3& p : stereo::paper::calibration_plate_points_m())
+      for (int i = 0; i < 2; ++i) {
+        const Vec2 uv = stereo::project(i ? stereo::paper::H_R_m() : stereo::paper::H_L_m(), p);
+        csv << (i ? "R" : "L") << ", " << p.x() << ", " << p.y() << ", " << p.z() << ", " << uv.x() << ", " << uv.y() << "\n";
+      }
+  }
+  std::string out;
+  ASSERT_EQ(run("calibrate --points " + (dir_ / "plate.csv").string() + " --h34 -o " + (dir_ / "c.yaml").string(), &out), 0) << out;
+  EXPECT_THAT(out, HasSubstr("left: 99 points"));
+  const stereo::StereoRig rig = io::load_stereo_calibration((dir_ / "c.yaml").string());
+  EXPECT_LT((rig.left.P - stereo::paper::H_L_m()).norm(), 1e-6 * stereo::paper::H_L_m().norm());
+  std::ofstream(dir_ / "bad.csv") << "L, 1, 2, 3, 4\n";
+  EXPECT_EQ(run("calibrate --points " + (dir_ / "bad.csv").string() + " -o " + (dir_ / "d.yaml").string(), &out), 1);
+  EXPECT_THAT(out, HasSubstr("bad.csv:1: expected 'L|R, x, y, z, u, v'"));
 }
 
 }  // namespace
