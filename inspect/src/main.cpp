@@ -4,11 +4,15 @@
 //   record FILE  write the delimited stream to a file
 //   play FILE    serve a recording as if it were a vision server
 //   send-target  send SetTarget (--pick U,V or --hsv ...) and print the reply
+//   model SCRIPT send a ModelRequest (operator script + its files), print the ModelResult
 #include <algorithm>
 #include <csignal>
 #include <iomanip>
 #include <iostream>
+#include <filesystem>
+#include <fstream>
 #include <map>
+#include <set>
 
 #include <CLI/CLI.hpp>
 #include <google/protobuf/util/json_util.h>
@@ -16,6 +20,7 @@
 #include "vgrasp/inspect/player.hpp"
 #include "vgrasp/inspect/recording.hpp"
 #include "vgrasp/io/log.hpp"
+#include "vgrasp/io/operator_script_yaml.hpp"
 #include "vgrasp/io/token_file.hpp"
 #include "vgrasp/net/client.hpp"
 #include "vgrasp/proto/convert.hpp"
@@ -159,6 +164,13 @@ int main(int argc, char** argv) {
   send->add_option("--hsv", hsv, "explicit range HMIN,HMAX,SMIN,SMAX,VMIN,VMAX")->excludes(pick_opt);
   send->add_option("--patch-radius", patch, "pick patch radius, px (0 = server default)");
 
+  auto* model = app.add_subcommand("model", "send a ModelRequest (operator script + its files) and print the ModelResult");
+  std::string model_script, model_save;
+  bool model_server_calib = false;
+  model->add_option("script", model_script, "operator script (YAML); its images are sent with it")->required();
+  model->add_option("--save", model_save, "write the returned scene JSON here");
+  model->add_flag("--server-calibration", model_server_calib, "do not send the calibration file: use the server's");
+
   CLI11_PARSE(app, argc, argv);
   try {
     log::setup_logging("inspect", c.log_level);
@@ -283,6 +295,69 @@ int main(int argc, char** argv) {
               return false;
             }
             if (e.has_error() && e.error().request_id() == st->request_id()) {
+              std::cout << "error: " << v1::ErrorCode_Name(e.error().code()) << ": " << e.error().message() << "\n";
+              outcome = 1;
+              return false;
+            }
+            return true;
+          },
+          [&](const net::Session::Ptr& s) { s->send(cmd); });
+      if (outcome == 5) std::cerr << "inspect: no reply within " << c.duration_s << " s\n";
+      return outcome;
+    }
+    if (model->parsed()) {
+      const stereo::OperatorScript script = io::load_operator_script(model_script);
+      const std::filesystem::path base = std::filesystem::path(model_script).parent_path();
+      v1::Envelope cmd;
+      auto* req = cmd.mutable_model_request();
+      req->set_request_id(static_cast<std::uint64_t>(net::wall_time_ns()));
+      {
+        std::ifstream f(model_script, std::ios::binary);
+        req->set_operator_script_yaml(std::string(std::istreambuf_iterator<char>(f), {}));
+      }
+      std::set<std::string> names;
+      for (const auto& v : script.views) names.insert({v.image[0], v.image[1]});
+      if (!model_server_calib) names.insert(script.calibration);
+      for (const std::string& n : names) {
+        std::ifstream f(base / n, std::ios::binary);
+        if (!f) throw std::runtime_error((base / n).string() + ": cannot be read (named by " + model_script + ")");
+        auto* file = req->add_files();
+        file->set_name(n);
+        file->set_content(std::string(std::istreambuf_iterator<char>(f), {}));
+      }
+      if (c.duration_s == 0) c.duration_s = 30;  // reply timeout
+      int outcome = 5;
+      run_client(
+          c, v1::ROLE_INSPECTOR, "inspect model",
+          [&](const net::Session::Ptr&, const v1::Envelope& e, const std::string&) {
+            if (e.has_model_result() && e.model_result().request_id() == req->request_id()) {
+              const auto& r = e.model_result();
+              if (const std::string bad = proto::validate(r); !bad.empty()) {
+                std::cout << "invalid ModelResult: " << bad << "\n";
+                outcome = 1;
+                return false;
+              }
+              int ok = 0;
+              for (const auto& o : r.objects()) ok += o.ok() ? 1 : 0;
+              std::cout << "ModelResult: " << ok << "/" << r.objects_size() << " objects modelled in " << std::fixed
+                        << std::setprecision(3) << r.compute_time_s() << " s\n";
+              for (const auto& o : r.objects()) {
+                std::cout << "  " << o.name() << " (" << o.type() << "): ";
+                if (!o.ok()) std::cout << "FAILED: " << o.error();
+                for (const auto& p : o.primitives())
+                  for (const auto& d : p.dimensions_m()) std::cout << d.name() << " " << std::setprecision(2) << 1e3 * d.value() << " mm  ";
+                std::cout << "\n";
+              }
+              for (const auto& err : r.errors()) std::cout << "  error: " << err << "\n";
+              if (!model_save.empty()) {
+                std::ofstream out(model_save);
+                out << r.scene_json() << "\n";
+                if (!out) throw std::runtime_error(model_save + ": cannot be written");
+              }
+              outcome = r.errors_size() == 0 ? 0 : 4;
+              return false;
+            }
+            if (e.has_error() && e.error().request_id() == req->request_id()) {
               std::cout << "error: " << v1::ErrorCode_Name(e.error().code()) << ": " << e.error().message() << "\n";
               outcome = 1;
               return false;

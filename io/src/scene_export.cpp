@@ -26,17 +26,7 @@ json named_values(const std::vector<std::pair<std::string, double>>& v) {
 json primitive_json(const Primitive& p) {
   json j;
   j["name"] = p.name;
-  j["kind"] = std::visit(
-      [](const auto& g) -> std::string {
-        using T = std::decay_t<decltype(g)>;
-        if constexpr (std::is_same_v<T, Cuboid>) return "cuboid";
-        else if constexpr (std::is_same_v<T, Sphere>) return "sphere";
-        else if constexpr (std::is_same_v<T, Cylinder>) return "cylinder";
-        else if constexpr (std::is_same_v<T, Cone>) return "cone";
-        else if constexpr (std::is_same_v<T, Pyramid>) return "pyramid";
-        else return "rectangle";
-      },
-      p.geometry);
+  j["kind"] = primitive_kind(p);
   j["X_scene_object"] = pose_to_json(p.X_WO());
   j["dimensions_m"] = named_values(p.dimensions_m);
   j["residuals"] = named_values(p.residuals);

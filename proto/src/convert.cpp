@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <set>
 #include <sstream>
 
 namespace vgrasp::proto {
@@ -160,6 +161,39 @@ std::string validate(const v1::SetTarget& t) {
     case v1::SetTarget::SELECTOR_NOT_SET: return "selector: expected pick or hsv";
   }
   return "selector: unknown";
+}
+
+std::string validate(const v1::ModelRequest& r) {
+  if (r.operator_script_yaml().empty()) return "operator_script_yaml: empty";
+  if (r.operator_script_yaml().size() > (1u << 20)) return "operator_script_yaml: larger than 1 MiB";
+  if (r.files_size() > 64) return "files: more than 64";
+  std::set<std::string> names;
+  for (int i = 0; i < r.files_size(); ++i) {
+    const auto& f = r.files(i);
+    const std::string key = "files[" + std::to_string(i) + "]";
+    if (f.name().empty() || f.name().size() > 200) return key + ".name: expected 1..200 characters";
+    if (!names.insert(f.name()).second) return key + ".name: '" + f.name() + "' given twice";
+    if (f.content().empty()) return key + ".content: empty";
+    if (f.content().size() > (8u << 20)) return key + ".content: larger than 8 MiB";
+  }
+  return {};
+}
+
+std::string validate(const v1::ModelResult& r) {
+  for (int i = 0; i < r.objects_size(); ++i) {
+    const auto& o = r.objects(i);
+    for (int k = 0; k < o.primitives_size(); ++k) {
+      const auto& p = o.primitives(k);
+      const std::string key = "objects[" + std::to_string(i) + "].primitives[" + std::to_string(k) + "]";
+      if (const std::string e = validate_pose(p.x_scene_object()); !e.empty()) return key + ".X_scene_object: " + e;
+      for (const auto& v : p.dimensions_m())
+        if (!finite(v.value()) || v.value() < 0) return key + ".dimensions_m." + v.name() + ": expected a finite length >= 0";
+      for (const auto& v : p.residuals())
+        if (!finite(v.value())) return key + ".residuals." + v.name() + ": not finite";
+    }
+  }
+  if (!finite(r.compute_time_s()) || r.compute_time_s() < 0) return "compute_time_s: expected finite >= 0";
+  return {};
 }
 
 std::string validate(const v1::MarkerObservation& obs) {

@@ -62,6 +62,8 @@ int main(int argc, char** argv) {
   app.add_flag("--show", o.show, "show the frames with the detection drawn on them; left click picks the target");
   app.add_option("--annotate", o.annotate_dir, "write annotated frames (detection drawn) as JPEGs into this folder");
   app.add_option("--annotate-every", o.annotate_every, "annotate every N-th frame")->capture_default_str();
+  app.add_option("--stereo-calibration", o.stereo_calibration_path,
+                 "stereo calibration YAML for ModelRequests that do not carry their own");
   bool no_adapt = false;
   app.add_flag("--no-adapt", no_adapt, "after a pick, do not follow slow illumination changes");
   app.add_option("--name", o.name, "name sent in Hello")->capture_default_str();

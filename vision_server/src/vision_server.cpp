@@ -7,6 +7,7 @@
 
 #include "vgrasp/io/calibration_yaml.hpp"
 #include "vgrasp/io/log.hpp"
+#include "vgrasp/io/stereo_calibration_yaml.hpp"
 #include "vgrasp/proto/convert.hpp"
 
 namespace vgrasp::vision_server {
@@ -97,6 +98,11 @@ VisionServer::VisionServer(asio::io_context& io, VisionServerOptions options)
   if (!problem.empty()) throw std::runtime_error("--hsv: " + problem);
   if (!(options_.marker_side_m > 0.005 && options_.marker_side_m < 5.0))
     throw std::runtime_error("--marker-side: expected 0.005..5 m, got " + std::to_string(options_.marker_side_m));
+  if (options_.modelling) {
+    std::optional<stereo::StereoRig> rig;
+    if (!options_.stereo_calibration_path.empty()) rig = io::load_stereo_calibration(options_.stereo_calibration_path);
+    modelling_ = std::make_unique<ModellingService>(io_, std::move(rig));
+  }
 }
 
 VisionServer::~VisionServer() {
@@ -145,6 +151,9 @@ void VisionServer::on_client_message(const net::Session::Ptr& s, const v1::Envel
     case v1::Envelope::kSetTarget:
       handle_set_target(s, e.set_target());
       return;
+    case v1::Envelope::kModelRequest:
+      if (modelling_) return modelling_->submit(s, e.model_request());
+      [[fallthrough]];
     default: {
       v1::Envelope err;
       err.mutable_error()->set_code(v1::UNEXPECTED_MESSAGE);

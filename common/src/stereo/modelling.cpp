@@ -393,6 +393,11 @@ ObjectResult build_object(const ObjectSpec& spec, const ViewImages& images, cons
   return out;
 }
 
+const char* primitive_kind(const Primitive& p) {
+  static const char* const kNames[] = {"cuboid", "sphere", "cylinder", "cone", "pyramid", "rectangle"};
+  return kNames[p.geometry.index()];
+}
+
 Primitive transformed(const Primitive& p, const Pose& X) {
   Primitive q = p;
   std::visit(

@@ -131,6 +131,9 @@ Scene build_scene(const OperatorScript& script, const std::vector<ViewImages>& i
 ObjectResult build_object(const ObjectSpec& object, const ViewImages& images,
                           const StereoRig& rig, const ModellingOptions& options = {});
 
+/// "cuboid", "sphere", "cylinder", "cone", "pyramid" or "rectangle".
+const char* primitive_kind(const Primitive& p);
+
 /// The same primitive moved by X (p' = X·p), dimensions unchanged.
 Primitive transformed(const Primitive& p, const Pose& X);
 

@@ -15,7 +15,7 @@
 namespace vgrasp::proto {
 
 inline constexpr std::uint32_t kProtocolMajor = 1;
-inline constexpr std::uint32_t kProtocolMinor = 1;  // 1: robot and simulator messages (20–25)
+inline constexpr std::uint32_t kProtocolMinor = 2;  // 1: robot and simulator messages (20–25); 2: modelling (40–41)
 inline constexpr std::size_t kDefaultMaxMessageBytes = 8u << 20;  // 8 MiB
 inline constexpr std::size_t kMaxVarintBytes = 10;
 

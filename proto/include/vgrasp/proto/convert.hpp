@@ -32,6 +32,11 @@ std::string validate_pose(const v1::Pose& p);
 std::string validate(const v1::CameraInfo& info);
 std::string validate(const v1::HsvRange& r);
 std::string validate(const v1::SetTarget& t);
+/// ModelRequest: script 1 byte .. 1 MiB, ≤ 64 files with unique names of 1..200
+/// characters, each ≤ 8 MiB. Names are keys, never paths the server opens.
+std::string validate(const v1::ModelRequest& r);
+/// ModelResult: every pose valid, every number finite.
+std::string validate(const v1::ModelResult& r);
 /// Finite numbers, unit quaternion, 4 labelled corners in order 1..4 forming a
 /// convex quadrilateral, plausible distance (0.05..20 m), symmetric finite
 /// covariance, timestamps present.

@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "vgrasp/net/server.hpp"
+#include "vgrasp/vision_server/modelling_service.hpp"
 #include "vgrasp/vision/marker_detector.hpp"
 #include "vgrasp/vision/naive_pipeline.hpp"
 #include "vgrasp/vision/target_selection.hpp"
@@ -41,6 +42,8 @@ struct VisionServerOptions {
   bool show = false;                     ///< --show: operator window (needs a display); click = pick
   std::string annotate_dir;              ///< --annotate DIR: every annotate_every-th frame as JPEG, detection drawn
   std::uint64_t annotate_every = 3;
+  std::string stereo_calibration_path;   ///< --stereo-calibration: the rig ModelRequests use by default
+  bool modelling = true;                 ///< answer ModelRequest (issue 6)
 };
 
 /// Draws the detection on `canvas` (BGR): outline, labelled corners, the object frame
@@ -94,6 +97,7 @@ class VisionServer {
   cv::Mat latest_frame_;
   VisionServerStats stats_;
   std::shared_ptr<bool> alive_ = std::make_shared<bool>(true);
+  std::unique_ptr<ModellingService> modelling_;
 };
 
 }  // namespace vgrasp::vision_server
