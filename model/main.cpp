@@ -5,6 +5,7 @@
 //   model interactive --left L.png --right R.png --calibration C.yaml --save S.yaml
 //   model calibrate --left L*.png --right R*.png --board 9x6 --square 0.025 -o C.yaml
 //   model calibrate --points plate.csv --size 640x480 [--h34] -o C.yaml
+//   model paper                               # the paper's experiments, Markdown table
 // `run` writes scene.json, scene.gltf, <view>_{left,right}_overlay.png and
 // view.png (the modelled scene with the robot) and prints one line per
 // object. Exit 0 when every object was modelled, 2 when some were not (the
@@ -25,6 +26,7 @@
 #include "vgrasp/io/scene_export.hpp"
 #include "vgrasp/io/stereo_calibration_yaml.hpp"
 #include "vgrasp/stereo/example_scene.hpp"
+#include "vgrasp/stereo/paper_experiments.hpp"
 #include "vgrasp/stereo/scene_render.hpp"
 #include "vgrasp/stereo/stereo_calibration.hpp"
 
@@ -166,6 +168,44 @@ int example(const std::string& dir, const std::string& rig_name, unsigned seed) 
   return 0;
 }
 
+struct PaperRow {
+  std::string experiment, quantity, ours, paper;
+};
+
+std::vector<PaperRow> paper_rows(const PaperReproduction& x) {
+  std::vector<PaperRow> r;
+  const char* fit[2] = {"normalised DLT", "h34 = 1 fit"};
+  for (int m = 0; m < 2; ++m)
+    r.push_back({"§4.1 stereo accuracy", fmt::format("3-D error, 99 points, σ {:.1f} px, {}", x.sigma_px, fit[m]),
+                 fmt::format("mean {:.3f} mm, max {:.3f} mm", x.calib_mean_mm[m], x.calib_max_mm[m]), "< 0.6 mm (16 mm lenses)"});
+  const char* where[2] = {"≈ 0.30 m", "≈ 0.37 m"};
+  const char* paper_sphere[2] = {"0.82 %", "0.74 %"};
+  for (int p = 0; p < 2; ++p)
+    r.push_back({"Table 1 sphere r = 1.885 cm", fmt::format("radius error at {} (8 mm lenses)", where[p]),
+                 fmt::format("{:+.3f} % cone tangency, {:+.3f} % corrected Eqs. 4–6, {:+.1f} % as printed",
+                             x.sphere_err_pct[p][0], x.sphere_err_pct[p][1], x.sphere_err_pct[p][2]),
+                 paper_sphere[p]});
+  r.push_back({"§4.2.2 multi-view", "common points after registration (Cayley)",
+               fmt::format("rms {:.3f} mm, max {:.3f} mm", x.multiview_rms_mm, x.multiview_max_mm), "vertex errors < 0.6 mm"});
+  r.push_back({"§4.2.2 multi-view", "largest error of a known size (box, sphere, cylinder)",
+               fmt::format("{:.3f} mm", x.multiview_size_err_max_mm), "< 0.6 mm"});
+  const char* paper_mating[3] = {"0.241 %", "0.365 %", "0.39 %"};
+  for (int k = 0; k < 3; ++k)
+    r.push_back({"Table 2 part mating", fmt::format("distance error at {:.1f} cm", 100 * (k == 0 ? 0.091 : k == 1 ? 0.081 : 0.071)),
+                 fmt::format("{:.3f} %, {}", x.mating_err_pct[k], x.mating_go[k] ? "go" : "no-go"), paper_mating[k]});
+  return r;
+}
+
+
+int paper(unsigned seed) {
+  const PaperReproduction x = reproduce_paper(seed);
+  std::cout << "| experiment | quantity | vgrasp (rendered data, seed " << seed << ") | paper |\n|---|---|---|---|\n";
+  for (const PaperRow& r : paper_rows(x))
+    std::cout << "| " << r.experiment << " | " << r.quantity << " | " << r.ours << " | " << r.paper << " |\n";
+  for (const std::string& e : x.errors) std::cout << "error: " << e << "\n";
+  return x.errors.empty() ? 0 : 2;
+}
+
 // `model calibrate`: either route into one stereo calibration file.
 struct CalibrateArgs {
   std::vector<std::string> left, right;
@@ -261,6 +301,9 @@ int main(int argc, char** argv) {
   int_cmd->add_option("--calibration", iopt.calibration, "stereo calibration file")->required();
   int_cmd->add_option("--save", iopt.script_out, "operator script to write")->required();
   int_cmd->add_option("--script", iopt.script_in, "operator script to continue from");
+  unsigned paper_seed = 1;
+  auto* paper_cmd = app.add_subcommand("paper", "reproduce the paper's experiments on rendered data (Markdown table)");
+  paper_cmd->add_option("--seed", paper_seed, "noise seed")->capture_default_str();
   CalibrateArgs ca;
   auto* cal_cmd = app.add_subcommand("calibrate", "stereo calibration: chessboard pairs (OpenCV) or 3-D/2-D points (DLT)");
   cal_cmd->add_option("--left", ca.left, "left chessboard images");
@@ -277,6 +320,7 @@ int main(int argc, char** argv) {
     if (*ex_cmd) return example(dir, rig, seed);
     if (*int_cmd) return model_tool::run_interactive(iopt);
     if (*cal_cmd) return calibrate(ca);
+    if (*paper_cmd) return paper(paper_seed);
   } catch (const std::exception& e) {
     std::cerr << "model: " << e.what() << "\n";
     return 1;
