@@ -24,7 +24,7 @@ enum class ExampleRig {
 
 struct ExampleOptions {
   ExampleRig rig = ExampleRig::kPaper;
-  double view2_rotation_rad = 40.0 * 3.14159265358979323846 / 180;  ///< about the scene's vertical
+  double view2_rotation_rad = 76.4 * 3.14159265358979323846 / 180;  ///< about the scene's vertical (the paper's 76.4°)
   double blur_sigma_px = 0.8;
   double noise_sigma = 2.0;  ///< grey levels
   unsigned seed = 1;
