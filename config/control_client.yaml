@@ -54,6 +54,15 @@ behaviour:
   track_max_s: 2.0
   jump_gate_m: 0.25          # marker farther than this from the estimate (in W): ignored...
   jump_reset_s: 3.0          # ...unless only such observations came for this long
+safety:                      # the safety layer between behaviour and robot (second, looser check)
+  joint_margin_deg: 0.0      # commanded joints stay this far inside their limits
+  max_step_length_m: 0.35    # longer steps are refused
+  min_turn_radius_m: 0.15    # tighter arcs are refused
+  pose_freshness_s: 0.4      # no steps while the object pose is older than this
+  max_position_sigma_m: 0.10 # ... or more uncertain (1 sigma of the marker position)
+  max_object_jump_m: 0.30    # ... or jumped in W this far between accepted observations
+  jump_settle_observations: 3
+  grasp_arm_tolerance_deg: 1.5   # the gripper closes only with the arm this close to the verified grasp
 box:                         # the box carrying the marker (marker on the front face)
   width_m: 0.06
   height_m: 0.12

@@ -63,6 +63,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         case v1::Envelope::kSimAdvance:
           (void)proto::validate(e.sim_advance());
           break;
+        case v1::Envelope::kModelRequest:
+          (void)proto::validate(e.model_request());  // the script itself: model_fuzz
+          break;
+        case v1::Envelope::kModelResult:
+          (void)proto::validate(e.model_result());
+          break;
         default:
           break;
       }

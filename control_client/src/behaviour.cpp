@@ -454,6 +454,7 @@ void Behaviour::approach_tick(const RobotState& rs) {
     const auto lift = control::solve_arm_ik(desc_.right_arm, X_BG_lift, d.q_grasp, o);
     lift_ok_ = lift.status == control::IkStatus::kSolved;
     if (lift_ok_) q_lift_ = lift.q.head<6>();
+    robot_.note_verified_grasp(d.q_grasp, std::min(desc_.gripper.max_rad, d.target.opening_m + 0.01));
     robot_.command_gripper(std::min(desc_.gripper.max_rad, d.target.opening_m + 0.01));
     robot_.command_arm(d.q_pregrasp);
     if (log_) {
@@ -592,6 +593,16 @@ std::vector<Vec6d> Behaviour::straight_line_path(const Pose& X_from, const Pose&
   }
   path.push_back(q_to);
   return path;
+}
+
+void observe(Behaviour& behaviour, control::SafetyFilter& safety, const control::RobotDescription& description,
+             const Observation& obs, double position_sigma_m) {
+  const auto rejected_before = behaviour.jumps_rejected();
+  behaviour.on_observation(obs);
+  if (behaviour.jumps_rejected() != rejected_before) return;
+  const RobotState rs = safety.read();
+  const Pose X_WO = rs.X_WB * control::object_in_pelvis(description, rs.q_neck[0], rs.q_neck[1], obs.X_CO);
+  safety.note_observation(obs.t_s, X_WO.translation(), position_sigma_m);
 }
 
 }  // namespace vgrasp::control_client

@@ -119,6 +119,9 @@ void ClientConfig::validate(const std::string& source) const {
   const auto need = [&](bool ok, const char* key, double v, const char* what) {
     if (!ok) fail(source, key, fmt::format("expected {}, got {}", what, v));
   };
+  if (const std::string e = safety.validate(); !e.empty()) fail(source, "safety." + e.substr(0, e.find(':')), e.substr(e.find(':') + 2));
+  need(safety.max_step_length_m >= walk.max_step_m, "safety.max_step_length_m", safety.max_step_length_m,
+       "a number >= walking.max_step_m (the safety layer would refuse every full step)");
   need(gaze.lambda_per_s > 0, "gaze.lambda_per_s", gaze.lambda_per_s, "a number > 0");
   need(gaze.default_depth_m > 0, "gaze.default_depth_m", gaze.default_depth_m, "a number > 0");
   need(walk.max_step_m > 0 && walk.max_step_m <= 0.3, "walking.max_step_m", walk.max_step_m, "a number in (0, 0.3]");
@@ -213,6 +216,16 @@ ClientConfig parse_client_config(const std::string& yaml_text, const std::string
       {"jump_gate_m", [&](N n, K k) { c.behaviour.jump_gate_m = p.positive(n, k); }},
       {"jump_reset_s", [&](N n, K k) { c.behaviour.jump_reset_s = p.positive(n, k); }},
   };
+  Readers safety{
+      {"joint_margin_deg", [&](N n, K k) { c.safety.joint_margin_rad = control::deg2rad(p.non_negative(n, k)); }},
+      {"max_step_length_m", [&](N n, K k) { c.safety.max_step_length_m = p.positive(n, k); }},
+      {"min_turn_radius_m", [&](N n, K k) { c.safety.min_turn_radius_m = p.non_negative(n, k); }},
+      {"pose_freshness_s", [&](N n, K k) { c.safety.pose_freshness_s = p.positive(n, k); }},
+      {"max_position_sigma_m", [&](N n, K k) { c.safety.max_position_sigma_m = p.positive(n, k); }},
+      {"max_object_jump_m", [&](N n, K k) { c.safety.max_object_jump_m = p.positive(n, k); }},
+      {"jump_settle_observations", [&](N n, K k) { c.safety.jump_settle_observations = p.integer(n, k, 1); }},
+      {"grasp_arm_tolerance_deg", [&](N n, K k) { c.safety.grasp_arm_tolerance_rad = control::deg2rad(p.positive(n, k)); }},
+  };
   Readers box{
       {"width_m", [&](N n, K k) { c.box.width_m = p.positive(n, k); }},
       {"height_m", [&](N n, K k) { c.box.height_m = p.positive(n, k); }},
@@ -227,6 +240,7 @@ ClientConfig parse_client_config(const std::string& yaml_text, const std::string
       {"walking", [&](N n, K k) { p.section(n, k, walking); }},
       {"grasp", [&](N n, K k) { p.section(n, k, grasp); }},
       {"behaviour", [&](N n, K k) { p.section(n, k, behaviour); }},
+      {"safety", [&](N n, K k) { p.section(n, k, safety); }},
       {"box", [&](N n, K k) { p.section(n, k, box); }},
       {"marker", [&](N n, K k) { p.section(n, k, marker); }},
   };

@@ -17,9 +17,11 @@
 #include <iomanip>
 #include <iostream>
 #include <memory>
+#include <set>
 
 #include <CLI/CLI.hpp>
 
+#include "vgrasp/control/safety_filter.hpp"
 #include "vgrasp/control_client/behaviour.hpp"
 #include "vgrasp/control_client/client_config.hpp"
 #include "vgrasp/control_client/robot_interface.hpp"
@@ -118,8 +120,16 @@ int main(int argc, char** argv) {
       dry_run = std::make_unique<control_client::DryRunRobot>(
           *kinematic, [](const std::string& line) { std::cout << "dry-run: " << line << std::endl; });
     }
-    control_client::RobotInterface& robot =
+    control_client::RobotInterface& robot_bridge =
         use_sim ? static_cast<control_client::RobotInterface&>(*sim) : static_cast<control_client::RobotInterface&>(*dry_run);
+    // Everything the behaviour commands passes the safety layer first (issue 7).
+    control::SafetyFilter safety(robot_bridge, description, config.safety);
+    std::set<std::string> safety_kinds_logged;
+    safety.on_event = [&](const std::string& kind, const std::string& detail) {
+      if (safety_kinds_logged.insert(kind).second) log::warn("safety: {} (logged once per kind; counted)", detail);
+      run_log.write(nlohmann::json{{"t", robot_bridge.read().t_s}, {"type", "safety"}, {"kind", kind}, {"detail", detail}});
+    };
+    control_client::RobotInterface& robot = safety;
     control_client::Behaviour behaviour(description, config, robot, &run_log);
 
     // Progress: one line per state change, optionally a live status line.
@@ -176,7 +186,8 @@ int main(int argc, char** argv) {
            last_obs_source_time = std::max(last_obs_source_time, obs.source_time_s());
            if (obs.status() == v1::FOUND && obs.has_x_co()) {
              const double t = obs.source_time_s() > 0 ? obs.source_time_s() : robot.read().t_s;
-             behaviour.on_observation({t, proto::from_proto(obs.x_co()), obs.frame_sequence()});
+             control_client::observe(behaviour, safety, description, {t, proto::from_proto(obs.x_co()), obs.frame_sequence()},
+                                     proto::position_sigma_m(obs));
            }
            if (try_tick) try_tick();
          },
@@ -192,6 +203,10 @@ int main(int argc, char** argv) {
       const auto& s = link.stats();
       log::info("shutting down ({}): {} observations ({} found), {} invalid dropped, {} watchdog trips, {} connections",
                 why, s.observations, s.found, s.invalid, s.watchdog_trips, s.connections);
+      const auto& sc = safety.counters();
+      log::info("safety: {} non-finite commands dropped, {} clamped, {} step commands refused, {} stops, {} gripper "
+                "closes refused",
+                sc.rejected_non_finite, sc.clamped, sc.steps_refused, sc.stops, sc.gripper_close_refused);
       log::info("behaviour ended in {} ({}); {} steps commanded, {} run-log lines",
                 control_client::to_string(behaviour.state()), behaviour.reason(), behaviour.steps_commanded(),
                 run_log.lines());
@@ -248,6 +263,7 @@ int main(int argc, char** argv) {
         wait_expired = false;
         lockstep_timer.cancel();
         if (sim->has_state()) {
+          safety.check(sim->read().t_s);
           behaviour.tick(sim->read().t_s);
           report_progress();
           check_done();
@@ -266,6 +282,7 @@ int main(int argc, char** argv) {
           const double t = robot.read().t_s;
           if ((!sim || sim->has_state()) && t > last_tick_t) {  // the simulator's state moves on at its own rate
             last_tick_t = t;
+            safety.check(t);
             behaviour.tick(t);
             report_progress();
             check_done();

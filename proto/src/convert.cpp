@@ -196,6 +196,11 @@ std::string validate(const v1::ModelResult& r) {
   return {};
 }
 
+double position_sigma_m(const v1::MarkerObservation& obs) {
+  if (obs.pose_covariance_size() != 36) return 0.0;
+  return std::sqrt(std::max(0.0, obs.pose_covariance(0) + obs.pose_covariance(7) + obs.pose_covariance(14)));
+}
+
 std::string validate(const v1::MarkerObservation& obs) {
   std::ostringstream err;
   if (obs.frame_sequence() == 0) err << "frame_sequence: expected > 0; ";

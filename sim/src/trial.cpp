@@ -24,7 +24,9 @@ TrialResult run_trial(const control::RobotDescription& description, const TrialS
   wc.step_period_s = spec.client.walk.step_period_s;  // the robot walks as the client plans
   wc.double_support_s = spec.client.walk.double_support_s;
   World world(description, wc);
-  control_client::Behaviour behaviour(description, spec.client, world.robot());
+  // The same components as the control client: the behaviour commands through the safety layer.
+  control::SafetyFilter safety(world.robot(), description, spec.client.safety);
+  control_client::Behaviour behaviour(description, spec.client, safety);
 
   vision::MarkerDetectorConfig detector;
   detector.marker_side_m = wc.marker_side_m;
@@ -53,7 +55,7 @@ TrialResult run_trial(const control::RobotDescription& description, const TrialS
         world.skip_camera_frame();
         if (visible) {
           ++r.frames_found;
-          behaviour.on_observation({world.time(), X_CO, ++sequence});
+          control_client::observe(behaviour, safety, description, {world.time(), X_CO, ++sequence}, 0.0);
         }
       } else {
         const CameraImage img = world.render_camera();
@@ -67,10 +69,12 @@ TrialResult run_trial(const control::RobotDescription& description, const TrialS
         obs.set_source_time_s(img.t_s);
         if (obs.status() == v1::FOUND && proto::validate(obs).empty()) {
           ++r.frames_found;
-          behaviour.on_observation({img.t_s, proto::from_proto(obs.x_co()), sequence});
+          control_client::observe(behaviour, safety, description, {img.t_s, proto::from_proto(obs.x_co()), sequence},
+                                  proto::position_sigma_m(obs));
         }
       }
     }
+    safety.check(world.time());
     behaviour.tick(world.time());
     const std::string state = control_client::to_string(behaviour.state());
     if (state != reported) {

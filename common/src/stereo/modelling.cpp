@@ -54,7 +54,13 @@ struct ObjectBuilder {
   }
 
   bool image_ok(int i, const std::string& feature, std::string* error) const {
-    if (!images.image[i].empty()) return true;
+    const cv::Mat& img = images.image[i];
+    if (!img.empty() && (img.cols != info.rig.width || img.rows != info.rig.height)) {
+      *error = where(feature, i, -1, {}) + ": image is " + std::to_string(img.cols) + "x" + std::to_string(img.rows) +
+               ", the calibration is for " + std::to_string(info.rig.width) + "x" + std::to_string(info.rig.height);
+      return false;
+    }
+    if (!img.empty()) return true;
     *error = where(feature, i, -1, {}) + ": no image (" +
              (images.missing_reason[i].empty() ? "not given" : images.missing_reason[i]) + ")";
     return false;
@@ -289,8 +295,22 @@ int Scene::objects_ok() const {
   return n;
 }
 
-ObjectResult build_object(const ObjectSpec& spec, const ViewImages& images, const StereoRig& rig,
+ObjectResult build_object(const ObjectSpec& spec, const ViewImages& input, const StereoRig& rig,
                           const ModellingOptions& options) {
+  // Grey, 8 bit: colour is converted, anything else is reported as unusable.
+  ViewImages images = input;
+  for (int i = 0; i < 2; ++i) {
+    cv::Mat& m = images.image[i];
+    if (m.empty()) continue;
+    if (m.depth() != CV_8U || (m.channels() != 1 && m.channels() != 3 && m.channels() != 4)) {
+      images.missing_reason[i] = "not an 8-bit grey or colour image";
+      m.release();
+    } else if (m.channels() == 3) {
+      cv::cvtColor(m, m, cv::COLOR_BGR2GRAY);
+    } else if (m.channels() == 4) {
+      cv::cvtColor(m, m, cv::COLOR_BGRA2GRAY);
+    }
+  }
   ObjectResult out;
   out.name = spec.name;
   out.label = spec.label;

@@ -9,10 +9,13 @@
 #include <stdexcept>
 
 #include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
 
 #include "vgrasp/stereo/example_scene.hpp"
 #include "vgrasp/stereo/modelling.hpp"
+#include "vgrasp/stereo/paper_constants.hpp"
 #include "vgrasp/stereo/scene_render.hpp"
+#include "vgrasp/stereo/synthetic_render.hpp"
 
 namespace vgrasp::stereo {
 namespace {
@@ -155,6 +158,22 @@ TEST(ModellingSceneErrors, MissingImageFailsItsViewsObjectsWithTheReason) {
   EXPECT_EQ(find(s, "box")->seen_in_views.size(), 1u);
 }
 
+TEST(ModellingSceneErrors, ImagesOfAnotherSizeAreRejectedColourIsConverted) {
+  ExampleOptions opt;
+  opt.two_views = false;
+  ExampleScene ex = make_example_scene(opt);
+  cv::Mat colour;
+  cv::cvtColor(ex.images[0].image[0], colour, cv::COLOR_GRAY2BGR);
+  ex.images[0].image[0] = colour;
+  Scene s = build_scene(ex.script, ex.images, ex.rig);
+  EXPECT_EQ(s.objects_ok(), 3) << (s.errors.empty() ? "" : s.errors.front());
+  cv::resize(ex.images[0].image[1], ex.images[0].image[1], cv::Size(320, 240));
+  s = build_scene(ex.script, ex.images, ex.rig);
+  EXPECT_EQ(s.objects_ok(), 0);
+  EXPECT_NE(find(s, "box")->error.find("right image: image is 320x240, the calibration is for 640x480"), std::string::npos)
+      << find(s, "box")->error;
+}
+
 TEST(ModellingSceneErrors, UnknownViewAndShapeMismatchAreReported) {
   ExampleOptions opt;
   opt.two_views = false;
@@ -239,6 +258,61 @@ TEST(SceneRender, MeshesAreClosedAndTheViewShowsThem) {
   const cv::Vec3b centre_px = img.at<cv::Vec3b>(cvRound(c.y()), cvRound(c.x()));
   const cv::Vec3b corner_px = img.at<cv::Vec3b>(2, 2);
   EXPECT_NE(centre_px, corner_px);  // box colour vs background
+}
+
+}  // namespace
+}  // namespace vgrasp::stereo
+
+namespace vgrasp::stereo {
+namespace {
+
+// A door-like rectangle (rendered face, corners as line intersections) through
+// an operator script: width, height and normal recovered.
+TEST(ModellingScene, RectangleFromARenderedFace) {
+  StereoRig rig;
+  rig.left.P = paper::H_L_m();
+  rig.right.P = paper::H_R_m();
+  rig.width = paper::kImageWidth;
+  rig.height = paper::kImageHeight;
+  const Mat34 P[2] = {rig.left.P, rig.right.P};
+  const CameraDecomposition dL = decompose(P[0]), dR = decompose(P[1]);
+  const Vec3 n = -(dL.optical_axis_W() + dR.optical_axis_W()).normalized();  // facing the cameras
+  const Vec3 x = n.unitOrthogonal(), y = n.cross(x);
+  const Vec3 c = paper::optical_axes_crossing(P[0], P[1]).p_W;
+  const double W = 0.040, H = 0.028;
+  const std::vector<Vec3> quad = {c - 0.5 * W * x - 0.5 * H * y, c + 0.5 * W * x - 0.5 * H * y,
+                                  c + 0.5 * W * x + 0.5 * H * y, c - 0.5 * W * x + 0.5 * H * y};
+  OperatorScript s;
+  s.views.push_back(ViewSpec{"v", {"l", "r"}});
+  ObjectSpec door{"door", PrimitiveType::kRectangle, "door", "v", EdgeOptions{EdgeOperator::kKirsch, 20, true}, {}, {}};
+  ViewImages vi;
+  for (int i = 0; i < 2; ++i) {
+    cv::Mat img(480, 640, CV_8U, cv::Scalar(45));
+    std::vector<Vec2> px;
+    for (const Vec3& q : quad) px.push_back(project(P[i], q));
+    fill_polygon_aa(img, px, 180);
+    blur_and_noise(img, 0.8, 2.0, 40 + i);
+    vi.image[i] = img;
+  }
+  for (size_t k = 0; k < 4; ++k) {
+    VertexSpec v{std::to_string(k + 1), {}};
+    for (size_t nb : {(k + 1) % 4, (k + 3) % 4})
+      for (int i = 0; i < 2; ++i) {
+        const Vec2 a = project(P[i], quad[k] + 0.3 * (quad[nb] - quad[k])), b = project(P[i], quad[k] + 0.5 * (quad[nb] - quad[k]));
+        const int x0 = static_cast<int>(std::min(a.x(), b.x())) - 4, y0 = static_cast<int>(std::min(a.y(), b.y())) - 4;
+        v.rects[i].push_back(RectSpec{cv::Rect(x0, y0, static_cast<int>(std::abs(a.x() - b.x())) + 9,
+                                               static_cast<int>(std::abs(a.y() - b.y())) + 9), {}, {}});
+      }
+    door.vertices.push_back(v);
+  }
+  s.objects.push_back(door);
+  const Scene sc = build_scene(s, {vi}, rig);
+  ASSERT_TRUE(sc.errors.empty()) << sc.errors.front();
+  const auto& r = std::get<PlanarRect>(sc.objects[0].primitives[0].geometry);
+  EXPECT_NEAR(r.width_m, W, 0.3e-3);
+  EXPECT_NEAR(r.height_m, H, 0.3e-3);
+  EXPECT_LT(std::acos(std::min(1.0, std::abs(r.X_WO.linear().col(2).dot(n)))), 1.0 * M_PI / 180);
+  EXPECT_EQ(sc.objects[0].label, "door");
 }
 
 }  // namespace

@@ -57,6 +57,10 @@ class RobotInterface {
   virtual void command_gripper(double opening_m) = 0;
   virtual void command_steps(const std::vector<StepCommand>& steps) = 0;
   virtual void stop_walking() = 0;
+  /// The behaviour declares a grasp its IK verified, before reaching for it: the arm
+  /// configuration at the grasp and the opening it pre-shapes the gripper to. A safety
+  /// layer lets the gripper close below that opening only with the arm there.
+  virtual void note_verified_grasp(const Vec6d& /*q_arm*/, double /*preshape_opening_m*/) {}
 };
 
 /// Parameters of the in-process kinematic model.

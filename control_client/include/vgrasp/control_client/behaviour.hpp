@@ -32,6 +32,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "vgrasp/control/safety_filter.hpp"
 #include "vgrasp/control/arm_ik.hpp"
 #include "vgrasp/control/robot_description.hpp"
 #include "vgrasp/control_client/client_config.hpp"
@@ -164,5 +165,11 @@ class Behaviour {
   bool have_prev_X_WB_ = false;
   BehaviourTrace trace_;
 };
+
+/// Hands an observation to the behaviour and, when the behaviour accepted it (not
+/// rejected by its jump gate), to the safety layer with the object's position in W
+/// (odometry and neck from `robot`, the filter itself) and its 1-σ uncertainty.
+void observe(Behaviour& behaviour, control::SafetyFilter& safety, const control::RobotDescription& description,
+             const Observation& obs, double position_sigma_m);
 
 }  // namespace vgrasp::control_client

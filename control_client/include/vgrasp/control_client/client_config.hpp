@@ -8,6 +8,7 @@
 
 #include <string>
 
+#include "vgrasp/control/safety_filter.hpp"
 #include "vgrasp/control/arm_ik.hpp"
 #include "vgrasp/control/gaze.hpp"
 #include "vgrasp/control/walking.hpp"
@@ -82,6 +83,9 @@ struct BehaviourConfig {
 
 struct ClientConfig {
   control::GazeParams gaze;
+  /// The safety layer between the behaviour and the robot (control/safety_filter.hpp):
+  /// an independent second check, so its limits are looser than the behaviour's own.
+  control::SafetyLimits safety;
   SearchConfig search;
   WalkConfig walk;
   GraspConfig grasp;

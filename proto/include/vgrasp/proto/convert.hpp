@@ -41,6 +41,9 @@ std::string validate(const v1::ModelResult& r);
 /// convex quadrilateral, plausible distance (0.05..20 m), symmetric finite
 /// covariance, timestamps present.
 std::string validate(const v1::MarkerObservation& obs);
+/// 1-σ position uncertainty (m) of a validated observation: sqrt of the trace of the
+/// translation block of pose_covariance; 0 when no covariance was sent.
+double position_sigma_m(const v1::MarkerObservation& obs);
 
 /// One line in human-readable form (the demo prints these).
 std::string describe(const v1::MarkerObservation& obs);
