@@ -121,27 +121,29 @@ ExampleScene make_example_scene(const ExampleOptions& opt) {
   t.cylinder_height_m = 0.016 * s;
   t.cylinder_base_W = X_WF * (Vec3(0.012, 0.030, 0) * s);
   t.cylinder_axis_W = up;
-  // View 2: the rig turned about the vertical through c (the scene turns the other way).
-  const Pose X_view2_W = pose_of(Eigen::AngleAxisd(opt.view2_rotation_rad, up).toRotationMatrix(), Vec3::Zero());
-  Pose turn = Pose::Identity();
-  turn.translation() = c;
-  Pose back = Pose::Identity();
-  back.translation() = -c;
-  t.X_W_view2 = (turn * X_view2_W * back).inverse();
+  // Views 2, 3: the rig turned about the vertical through c (the scene turns the other way).
+  auto turned = [&](double angle) {
+    Pose turn = Pose::Identity(), back = Pose::Identity();
+    turn.translation() = c;
+    back.translation() = -c;
+    return Pose(turn * pose_of(Eigen::AngleAxisd(angle, up).toRotationMatrix(), Vec3::Zero()) * back).inverse();
+  };
+  t.X_W_view2 = turned(opt.view2_rotation_rad);
+  t.X_W_view3 = turned(opt.view3_rotation_rad);
 
   OperatorScript& sc = ex.script;
   sc.scene = opt.rig == ExampleRig::kPaper ? "paper_rig_example" : "opencv_rig_example";
   sc.calibration = "stereo_calibration.yaml";
   sc.registration = RegistrationChoice::kCayley;
-  const int n_views = opt.two_views ? 2 : 1;
-  const char* view_names[2] = {"front", "turned"};
+  const int n_views = !opt.two_views ? 1 : opt.view3_rotation_rad != 0 ? 3 : 2;
+  const char* view_names[3] = {"front", "turned", "turned_more"};
   const auto corners = box_corners(t.box);  // bit index (x, y, z)
   const int fig[4] = {0, 1, 3, 5};          // figure vertices 1, 2, 3, 6
   const char* fig_names[4] = {"1", "2", "3", "6"};
   const Vec3 cyl_top = t.cylinder_base_W + t.cylinder_axis_W * t.cylinder_height_m;
 
   for (int v = 0; v < n_views; ++v) {
-    const Pose X_W_view = v == 0 ? Pose::Identity() : t.X_W_view2;
+    const Pose X_W_view = v == 0 ? Pose::Identity() : v == 1 ? t.X_W_view2 : t.X_W_view3;
     ViewSpec vs;
     vs.name = view_names[v];
     vs.image[0] = std::string(vs.name) + "_left.png";

@@ -187,6 +187,24 @@ TEST(ModellingSceneErrors, UnknownViewAndShapeMismatchAreReported) {
   EXPECT_NE(find(s, "can")->error.find("expected 0 vertices and 2 ellipses"), std::string::npos);
 }
 
+TEST(ModellingScene, ThreeViewpointsChainIntoTheFirstOnesFrame) {
+  ExampleOptions opt;
+  opt.view2_rotation_rad = 40.0 * M_PI / 180;
+  opt.view3_rotation_rad = 76.4 * M_PI / 180;
+  const ExampleScene ex = make_example_scene(opt);
+  ASSERT_EQ(ex.script.views.size(), 3u);
+  const Scene s = build_scene(ex.script, ex.images, ex.rig);
+  ASSERT_TRUE(s.errors.empty()) << s.errors.front();
+  ASSERT_TRUE(s.views[2].ok) << s.views[2].error;
+  EXPECT_LT((s.views[2].X_scene_view.translation() - ex.truth.X_W_view3.translation()).norm(), 1e-3);
+  // Two registrations in the chain: their errors add up (≈ 0.3° each from 7 points over ~4 cm).
+  EXPECT_LT(rotation_angle_between(s.views[2].X_scene_view, ex.truth.X_W_view3), 0.6 * M_PI / 180);
+  const ObjectResult* box = find(s, "box");
+  EXPECT_EQ(box->seen_in_views.size(), 3u);
+  EXPECT_LT((box->primitives[0].X_WO().translation() - ex.truth.box.X_WO.translation()).norm(), 0.6e-3);
+  for (const auto& c : s.size_checks) EXPECT_LT(std::abs(c.error_m), 0.6e-3) << c.known.object << "." << c.known.dimension;
+}
+
 TEST(ModellingScene, SvdRegistrationAgreesWithCayleyOnTheExample) {
   ExampleScene ex = make_example_scene({});
   const Scene a = build_scene(ex.script, ex.images, ex.rig);

@@ -31,6 +31,9 @@ struct ExampleOptions {
   EdgeOperator op = EdgeOperator::kSobel;
   double threshold = 15.0;
   bool two_views = true;
+  /// When not 0 (and two_views), a third view turned this far from view 1 about the same
+  /// axis; it registers to view 2, so the scene is a chain of three viewpoints.
+  double view3_rotation_rad = 0;
 };
 
 struct ExampleTruth {
@@ -40,6 +43,7 @@ struct ExampleTruth {
   Vec3 cylinder_base_W = Vec3::Zero(), cylinder_axis_W = Vec3::UnitZ();  ///< end 1 centre, unit axis to end 2
   double cylinder_radius_m = 0, cylinder_height_m = 0;
   Pose X_W_view2 = Pose::Identity();  ///< view 2's world in the scene frame (view 1's world)
+  Pose X_W_view3 = Pose::Identity();  ///< view 3's, when there is one
   Vec3 up_W = Vec3::UnitY();          ///< the scene's vertical (the support's normal)
 };
 
