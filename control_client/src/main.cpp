@@ -17,6 +17,7 @@
 #include <iomanip>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <set>
 
 #include <CLI/CLI.hpp>
@@ -38,7 +39,7 @@ int main(int argc, char** argv) {
   CLI::App app{"vgrasp control client: gaze, walking and grasping from the vision server's marker stream"};
   std::string server = "127.0.0.1:7450", log_level = "info", log_file, config_file, robot_kind = "dry-run", run_log_file,
               description_file, plots_dir;
-  int watchdog_ms = 500, lockstep_wait_ms = 1000;
+  int watchdog_ms = 500, lockstep_wait_ms = 1000, lockstep_reconnect_ms = 5000;
   double duration_s = 0, print_every_s = 0.5;
   bool print_all = false, lockstep = false, exit_when_done = false, status_line = false, quiet_observations = false;
   app.add_option("--server", server, "vision server HOST:PORT")->capture_default_str();
@@ -59,6 +60,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--lockstep", lockstep, "sim: the simulator runs with --clock lockstep; advance it from this loop");
   app.add_option("--lockstep-wait-ms", lockstep_wait_ms, "lockstep: longest wall-clock wait for a frame's observation")
+      ->capture_default_str();
+  app.add_option("--lockstep-reconnect-ms", lockstep_reconnect_ms,
+                 "lockstep: while the vision server is unreachable, hold the simulated clock this long (wall) for it "
+                 "to come back before the robot's time moves on without it")
       ->capture_default_str();
   app.add_flag("--exit-when-done", exit_when_done, "exit when the behaviour has ended (and, with sim, the outcome is known)");
   app.add_flag("--status-line", status_line, "print a live status line (state, time, steps, distance)");
@@ -194,7 +199,7 @@ int main(int argc, char** argv) {
          {}, {}, {}});
 
     net::asio::signal_set signals(io, SIGINT, SIGTERM);
-    net::asio::steady_timer stop_timer(io), tick_timer(io), lockstep_timer(io), done_timer(io);
+    net::asio::steady_timer stop_timer(io), tick_timer(io), lockstep_timer(io), hold_timer(io), done_timer(io);
     bool stopping = false;
     auto shutdown = [&](const std::string& why) {
       if (stopping) return;
@@ -214,6 +219,7 @@ int main(int argc, char** argv) {
       stop_timer.cancel();
       tick_timer.cancel();
       lockstep_timer.cancel();
+      hold_timer.cancel();
       done_timer.cancel();
       link.stop();
       if (sim) sim->stop();
@@ -239,10 +245,32 @@ int main(int argc, char** argv) {
     std::function<void()> arm_tick;
     double last_tick_t = -1.0;
     bool wait_armed = false, wait_expired = false;  // lockstep: waiting for a frame's observation
+    bool hold_armed = false;                          // lockstep: holding the clock for the vision server
+    std::optional<std::chrono::steady_clock::time_point> link_down_since;
     if (lockstep) {
       // Tick when the state has arrived and the newest frame's observation too (or waited long enough).
       try_tick = [&] {
         if (stopping || awaiting_state || !sim->connected()) return;
+        // The vision server is part of the simulated loop: while it is unreachable, hold the
+        // simulated clock (up to --lockstep-reconnect-ms of wall time) so that a restart costs
+        // the robot only the time a real outage of that length would.
+        if (!link.connected()) {
+          const auto now = std::chrono::steady_clock::now();
+          if (!link_down_since) link_down_since = now;
+          if (now - *link_down_since < std::chrono::milliseconds(lockstep_reconnect_ms)) {
+            if (!hold_armed) {
+              hold_armed = true;
+              hold_timer.expires_after(std::chrono::milliseconds(20));
+              hold_timer.async_wait([&](const boost::system::error_code& ec) {
+                hold_armed = false;
+                if (!ec) try_tick();
+              });
+            }
+            return;
+          }
+        } else {
+          link_down_since.reset();
+        }
         if (sim->has_state() && link.connected() && sim->last_frame_time_s() > 0 &&
             sim->last_frame_time_s() > last_obs_source_time + 1e-9 &&
             !wait_expired) {

@@ -8,12 +8,17 @@
                walking, steps queued ahead): no step starts
                later than the behaviour's freshness limit after the simulator saw the camera
                client go, the step in progress finishes, and the run ends cleanly (LOST)
+  restart_vision  the vision server is killed (SIGKILL) after the robot's second step and
+               restarted on the same port 1.5 s later: no step starts while it is down
+               (beyond the freshness limit), the control client reconnects, the simulator
+               sees a new camera client, and the run resumes to GRASPED
 Usage: closed_loop_test.py BUILD_DIR SCENARIO
 """
 import json
 import os
 import re
 import signal
+import socket
 import subprocess
 import sys
 import tempfile
@@ -52,7 +57,8 @@ def main():
     work = tempfile.mkdtemp(prefix=f"vgrasp-closed-loop-{scenario}-")
     sim_args = {"easy": ["--distance", "1.0", "--bearing-deg", "10"],
                 "unreachable": ["--distance", "1.0", "--bearing-deg", "0", "--table-height", "1.05"],
-                "kill_vision": ["--distance", "2.0", "--bearing-deg", "0"]}[scenario]
+                "kill_vision": ["--distance", "2.0", "--bearing-deg", "0"],
+                "restart_vision": ["--distance", "1.3", "--bearing-deg", "5"]}[scenario]
     ev_path = os.path.join(work, "events.jsonl")
     logs = {n: open(os.path.join(work, n + ".log"), "w") for n in ("sim", "vision", "client")}
     sim = subprocess.Popen([f"{build}/sim/robot_sim", "--clock", "lockstep", "--port", "0", "--event-log", ev_path,
@@ -61,8 +67,13 @@ def main():
     procs = [sim]
     try:
         sim_port = wait_port(os.path.join(work, "sim.log"), sim, "robot_sim")
-        vision = subprocess.Popen([f"{build}/vision_server/vision_server", "--source", f"sim://127.0.0.1:{sim_port}",
-                                   "--port", "0", "--marker-side", "0.05"], stdout=logs["vision"], stderr=subprocess.STDOUT)
+        # A fixed port, so a restarted vision server is where the control client looks for it.
+        with socket.socket() as s:
+            s.bind(("127.0.0.1", 0))
+            fixed_port = s.getsockname()[1]
+        vision_cmd = [f"{build}/vision_server/vision_server", "--source", f"sim://127.0.0.1:{sim_port}",
+                      "--port", str(fixed_port if scenario == "restart_vision" else 0), "--marker-side", "0.05"]
+        vision = subprocess.Popen(vision_cmd, stdout=logs["vision"], stderr=subprocess.STDOUT)
         procs.append(vision)
         vision_port = wait_port(os.path.join(work, "vision.log"), vision, "vision_server")
         # kill_vision walks continuously: two steps queued at a time, so only the behaviour's
@@ -85,6 +96,21 @@ def main():
                 time.sleep(0.01)
             vision.send_signal(signal.SIGKILL)
             vision.wait()
+        t_restart_wall = None
+        if scenario == "restart_vision":
+            deadline = time.time() + 60
+            while sum(e["kind"] == "step_started" for e in events(ev_path)) < 2:
+                if time.time() > deadline or client.poll() is not None:
+                    fail("the robot did not start walking")
+                time.sleep(0.01)
+            vision.send_signal(signal.SIGKILL)
+            vision.wait()
+            time.sleep(1.5)
+            logs["vision2"] = open(os.path.join(work, "vision2.log"), "w")
+            vision = subprocess.Popen(vision_cmd, stdout=logs["vision2"], stderr=subprocess.STDOUT)
+            procs.append(vision)
+            wait_port(os.path.join(work, "vision2.log"), vision, "restarted vision_server")
+            t_restart_wall = time.time()
 
         try:
             client_rc = client.wait(timeout=240)
@@ -99,7 +125,25 @@ def main():
         print(f"outcome: {outcome['outcome']}: {outcome['detail']} (t={outcome['t_s']:.2f} s, {outcome['steps']} steps)")
         print(f"control_client exit {client_rc}, robot_sim exit {sim_rc}; files in {work}")
 
-        if scenario == "easy":
+        if scenario == "restart_vision":
+            # In event order: the first disconnect, then a connect after it (the lockstep
+            # client holds the clock while the vision server is down, so the times may be equal).
+            kinds = [(e["kind"], e["t"]) for e in ev]
+            i_gone = next((i for i, (k, _) in enumerate(kinds) if k == "camera_disconnected"), None)
+            gone = [kinds[i_gone][1]] if i_gone is not None else []
+            back = [t for k, t in kinds[i_gone + 1:] if k == "camera_connected"] if i_gone is not None else []
+            if not gone or not back:
+                fail("the simulator must see the camera client go and a new one come")
+            held = [e for e in ev if e["kind"] == "step_started" and gone[0] + FRESHNESS_S + 2 * TICK_S < e["t"] < back[0]]
+            if held:
+                fail(f"a step started at t={held[0]['t']:.2f} s while the vision server was down")
+            client_log = open(os.path.join(work, "client.log")).read()
+            if sum("connected to" in l and "VISION_SERVER" in l for l in client_log.splitlines()) < 2:
+                fail("the control client did not report reconnecting")
+            if outcome["outcome"] != "grasped":
+                fail("expected the run to resume and the grasp to succeed after the restart")
+            print(f"vision server gone at t={gone[0]:.2f} s, back at t={back[0]:.2f} s (robot time); grasped")
+        elif scenario == "easy":
             if outcome["outcome"] != "grasped":
                 fail("expected the grasp to succeed")
             if client_rc != 0 or sim_rc != 0:
