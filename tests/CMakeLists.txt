@@ -20,6 +20,10 @@ if(NOT VGRASP_COMMON_ONLY AND EXISTS /usr/bin/python3)
   add_test(NAME python_example_client
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/python_client_test.sh $<TARGET_FILE:vision_server> ${PROJECT_BINARY_DIR}/proto/python)
   set_tests_properties(python_example_client PROPERTIES LABELS integration TIMEOUT 60)
+  # inspect record under SIGINT / SIGTERM: nothing received is lost, no partial tail.
+  add_test(NAME inspect_record_signals
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/record_signal_test.py ${PROJECT_BINARY_DIR})
+  set_tests_properties(inspect_record_signals PROPERTIES LABELS integration TIMEOUT 60)
   # The issue-2 streaming demo: two processes on loopback.
   add_test(NAME demo_two_processes COMMAND ${PROJECT_SOURCE_DIR}/scripts/demo-stream 2)
   set_tests_properties(demo_two_processes PROPERTIES LABELS integration TIMEOUT 120
