@@ -636,6 +636,15 @@ Scene build_scene(const OperatorScript& script, const std::vector<ViewImages>& i
     }
   }
 
+  // An object that failed in one view but was modelled from another is the modelled
+  // one (its failure stays in scene.errors).
+  {
+    std::set<std::string> modelled;
+    for (const ObjectResult& o : scene.objects)
+      if (o.ok) modelled.insert(o.name);
+    std::erase_if(scene.objects, [&](const ObjectResult& o) { return !o.ok && modelled.count(o.name); });
+  }
+
   // 4. Part mating and known sizes on the merged scene.
   for (const MatingSpec& ms : script.mating) {
     MatingCheck c;

@@ -102,8 +102,10 @@ TEST(ModellingSceneErrors, RectangleOutsideTheImageFailsThatObjectOnlyAndNamesIt
   const Scene s = build_scene(ex.script, ex.images, ex.rig);
   const ObjectResult* box = find(s, "box");
   ASSERT_NE(box, nullptr);
-  // The turned view's box is still measured, so the merged box exists; the
-  // front one failed and says where.
+  // The turned view's box is still measured, so the scene's box is that one (ok,
+  // seen in one view); the front one failed and says where.
+  EXPECT_TRUE(box->ok);
+  EXPECT_EQ(box->seen_in_views, std::vector<std::string>{"turned"});
   bool named = false;
   for (const auto& e : s.errors)
     named = named || (e.find("object 'box'") != std::string::npos && e.find("vertex '2'") != std::string::npos &&
