@@ -69,12 +69,7 @@ void save_camera_calibration(const std::string& path, const vision::CameraIntrin
   const std::string problem = intrinsics.validate();
   if (!problem.empty()) throw std::runtime_error(path + ": refusing to write an invalid calibration: " + problem);
   cv::FileStorage fs;
-  try {
-    fs.open(path, cv::FileStorage::WRITE);
-  } catch (const cv::Exception& e) {
-    fail(path, "cannot be written (" + e.msg + ")");
-  }
-  if (!fs.isOpened()) fail(path, "cannot be opened for writing");
+  detail::open_write(fs, path);
   fs << "image_width" << intrinsics.width;
   fs << "image_height" << intrinsics.height;
   fs << "camera_matrix" << cv::Mat(intrinsics.K_cv());

@@ -23,6 +23,15 @@ void open_read(cv::FileStorage& fs, const std::string& source, const std::string
   if (!fs.root().isMap()) fail(name, "expected a YAML mapping of calibration fields at the top level");
 }
 
+void open_write(cv::FileStorage& fs, const std::string& path) {
+  try {
+    fs.open(path, cv::FileStorage::WRITE);
+  } catch (const cv::Exception& e) {
+    fail(path, "cannot be written (" + e.msg + ")");
+  }
+  if (!fs.isOpened()) fail(path, "cannot be opened for writing");
+}
+
 int read_int(const cv::FileStorage& fs, const std::string& name, const char* key) {
   const cv::FileNode n = fs[key];
   if (n.empty()) fail(name, std::string(key) + ": missing (expected an integer)");

@@ -14,6 +14,9 @@ namespace vgrasp::io::detail {
 /// with `name` used in messages. Rejects a non-map root.
 void open_read(cv::FileStorage& fs, const std::string& source, const std::string& name, bool in_memory);
 
+/// Opens `path` for writing; fails naming the file when it cannot.
+void open_write(cv::FileStorage& fs, const std::string& path);
+
 int read_int(const cv::FileStorage& fs, const std::string& name, const char* key);
 
 /// An opencv-matrix as CV_64F, shape-checked before OpenCV allocates it.

@@ -106,12 +106,7 @@ void save_stereo_calibration(const std::string& path, const stereo::StereoRig& r
   if (const std::string e = stereo::validate(rig); !e.empty())
     throw std::runtime_error(path + ": refusing to write an invalid calibration: " + e);
   cv::FileStorage fs;
-  try {
-    fs.open(path, cv::FileStorage::WRITE);
-  } catch (const cv::Exception& e) {
-    fail(path, "cannot be written (" + e.msg + ")");
-  }
-  if (!fs.isOpened()) fail(path, "cannot be opened for writing");
+  detail::open_write(fs, path);
   auto mat = [](const auto& m) {
     cv::Mat c;
     cv::eigen2cv(Eigen::MatrixXd(m), c);

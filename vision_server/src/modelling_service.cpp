@@ -75,17 +75,12 @@ void ModellingService::worker_loop() {
       if (stopping_) return;
       job = std::move(queue_.front());
       queue_.pop_front();
-      busy_ = true;
     }
     v1::Envelope reply;
     try {
       reply = answer(job.request, default_rig_);
     } catch (const std::exception& e) {  // never let a request take the server down
       reply = error_reply(job.request.request_id(), v1::INTERNAL, e.what());
-    }
-    {
-      std::lock_guard lock(mutex_);
-      busy_ = false;
     }
     net::asio::post(io_, [session = job.session, reply = std::move(reply)] {
       if (auto s = session.lock()) s->send(reply);

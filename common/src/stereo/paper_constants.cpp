@@ -43,4 +43,14 @@ std::vector<Vec3> calibration_plate_points_m(int positions, double plate_step_m,
   return pts;
 }
 
+std::pair<Mat34, Mat34> rig_8mm_m() {
+  auto half = [](const Mat34& P) {
+    const CameraDecomposition d = decompose(P);
+    Mat3 K = d.K;
+    K.topRows<2>().leftCols<2>() *= 0.5;
+    return compose(K, d.R_CW, d.p_WC);
+  };
+  return {half(H_L_m()), half(H_R_m())};
+}
+
 }  // namespace vgrasp::stereo::paper

@@ -42,15 +42,6 @@ VertexSpec corner_vertex(const std::string& name, const Mat34 P[2], const std::v
   return v;
 }
 
-std::pair<Mat34, Mat34> rig_8mm() {
-  auto half = [](const Mat34& P) {
-    const CameraDecomposition d = decompose(P);
-    Mat3 K = d.K;
-    K.topRows<2>().leftCols<2>() *= 0.5;
-    return compose(K, d.R_CW, d.p_WC);
-  };
-  return {half(paper::H_L_m()), half(paper::H_R_m())};
-}
 
 }  // namespace
 
@@ -82,7 +73,7 @@ PaperReproduction reproduce_paper(unsigned seed) {
 
   // Table 1: the sphere, rendered, through an operator script.
   {
-    const auto [L8, R8] = rig_8mm();
+    const auto [L8, R8] = paper::rig_8mm_m();
     const StereoRig rig = rig_of(L8, R8);
     const CameraDecomposition dL = decompose(L8), dR = decompose(R8);
     const Vec3 bis = (dL.optical_axis_W() + dR.optical_axis_W()).normalized();

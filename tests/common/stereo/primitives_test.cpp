@@ -91,15 +91,6 @@ TEST(Primitives, SphereCorrectedFormulasAndConeTangencyAreExactPrintedOnesAreNot
 }
 
 // H_L/H_R with the focal lengths halved: the 8 mm lenses of the sphere experiment.
-std::pair<Mat34, Mat34> rig_8mm() {
-  auto half = [](const Mat34& P) {
-    const CameraDecomposition d = decompose(P);
-    Mat3 K = d.K;
-    K.topRows<2>().leftCols<2>() *= 0.5;
-    return compose(K, d.R_CW, d.p_WC);
-  };
-  return {half(paper::H_L_m()), half(paper::H_R_m())};
-}
 
 TEST(Primitives, SphereRadiusFromRenderedStereoImagesIsWellUnderPapersPointEightPercent) {
   // The paper's 1.885 cm sphere (Table 1: errors 0.82 %, 0.74 %), rendered,
@@ -116,7 +107,7 @@ TEST(Primitives, SphereRadiusFromRenderedStereoImagesIsWellUnderPapersPointEight
     Mat34 PL, PR;
     Vec3 centre;
   };
-  const auto [L8, R8] = rig_8mm();
+  const auto [L8, R8] = paper::rig_8mm_m();
   const std::vector<Case> cases{
       {"16 mm", paper::H_L_m(), paper::H_R_m(), plate_centre() + Vec3(0, 0, -0.04)},
       {"16 mm", paper::H_L_m(), paper::H_R_m(), plate_centre()},

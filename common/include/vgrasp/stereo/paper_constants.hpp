@@ -3,6 +3,7 @@
 // for robots" (§4.1, §4.2.2), in the paper's units (world in centimetres,
 // image in pixels), plus converters to SI. Use the *_m() versions in code.
 
+#include <utility>
 #include <vector>
 
 #include "vgrasp/geometry/pose.hpp"
@@ -73,6 +74,10 @@ struct AxesCrossing {
   double distance_L_m, distance_R_m, gap_m, angle_rad;
 };
 AxesCrossing optical_axes_crossing(const Mat34& P_L, const Mat34& P_R);
+
+/// H_L / H_R with the focal lengths halved (the paper's 8 mm lenses of the sphere
+/// experiment, Table 1), same rotation and camera centres: {P_L, P_R} in metres.
+std::pair<Mat34, Mat34> rig_8mm_m();
 
 /// §4.1's calibration apparatus, simulated: a plate with a 3×3 grid of marks
 /// (spacing `grid_step_m`) in the world x–y plane, moved in `positions` steps

@@ -48,7 +48,7 @@ class ModellingService {
   std::mutex mutex_;
   std::condition_variable cv_;
   std::deque<Job> queue_;
-  bool busy_ = false, stopping_ = false;
+  bool stopping_ = false;
   std::thread worker_;
 };
 
