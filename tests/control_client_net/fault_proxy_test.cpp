@@ -68,9 +68,10 @@ TEST(FaultProxy, AServerThatComesBackIsFoundWithinASecond) {
   LinkRunner link(proxy.port(), kWatchdog);
   ASSERT_TRUE(link.wait_for(TargetState::kFound, 0, std::chrono::seconds(5)));
   // "Down": every connection is accepted and closed at once; the live one is cut.
+  // The mark is taken before the cut: the link may see it before we look.
+  const std::size_t mark = link.transitions();
   proxy.set_refuse(true);
   proxy.drop_connections();
-  const std::size_t mark = link.transitions();
   ASSERT_TRUE(link.wait_for(TargetState::kLost, mark, std::chrono::seconds(3)));
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));  // the injected outage
   const std::size_t mark2 = link.transitions();
