@@ -11,6 +11,7 @@ if(NOT VGRASP_COMMON_ONLY)
   # Loopback integration tests: real servers on ephemeral ports, real clients.
   vgrasp_add_tests(GLOB ${CMAKE_CURRENT_SOURCE_DIR}/net/*_test.cpp
     DEPS vgrasp::vision_server_lib vgrasp::inspect_lib LABELS integration TIMEOUT 120 SERIAL)
+  target_compile_definitions(tls_test PRIVATE VGRASP_MAKE_CERTS="${PROJECT_SOURCE_DIR}/scripts/make-certs")
   vgrasp_add_tests(GLOB ${CMAKE_CURRENT_SOURCE_DIR}/control_client_net/*_test.cpp
     DEPS vgrasp::vision_server_lib vgrasp::control_client_lib LABELS integration TIMEOUT 120 SERIAL)
 endif()
@@ -24,6 +25,9 @@ if(NOT VGRASP_COMMON_ONLY AND EXISTS /usr/bin/python3)
   add_test(NAME inspect_record_signals
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/record_signal_test.py ${PROJECT_BINARY_DIR})
   set_tests_properties(inspect_record_signals PROPERTIES LABELS integration TIMEOUT 60)
+  # TLS through the command lines: make-certs, vision_server, inspect, control_client.
+  add_test(NAME tls_processes COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/tls_processes_test.sh ${PROJECT_BINARY_DIR})
+  set_tests_properties(tls_processes PROPERTIES LABELS integration TIMEOUT 120 RUN_SERIAL TRUE)
   # The issue-2 streaming demo: two processes on loopback.
   add_test(NAME demo_two_processes COMMAND ${PROJECT_SOURCE_DIR}/scripts/demo-stream 2)
   set_tests_properties(demo_two_processes PROPERTIES LABELS integration TIMEOUT 120

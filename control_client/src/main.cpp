@@ -31,6 +31,7 @@
 #include "vgrasp/control_client/vision_link.hpp"
 #include "vgrasp/io/robot_description_yaml.hpp"
 #include "vgrasp/io/token_file.hpp"
+#include "vgrasp/net/tls_cli.hpp"
 #include "vgrasp/proto/convert.hpp"
 
 using namespace vgrasp;
@@ -45,6 +46,8 @@ int main(int argc, char** argv) {
   app.add_option("--server", server, "vision server HOST:PORT")->capture_default_str();
   std::string token_file;
   app.add_option("--auth-token-file", token_file, "shared token for a server that requires one (file, chmod 600)");
+  net::TlsFiles tls;
+  net::add_tls_client_flags(app, tls);
   app.add_option("--watchdog-ms", watchdog_ms, "no observation for this long -> target LOST")->capture_default_str();
   app.add_option("--duration", duration_s, "exit after this many seconds (0 = run until SIGINT/SIGTERM)");
   app.add_option("--print-every", print_every_s, "print one received observation per this many seconds")
@@ -174,6 +177,12 @@ int main(int argc, char** argv) {
     control_client::VisionLinkOptions o;
     o.client.server = net::parse_endpoint(server, "--server");
     if (!token_file.empty()) o.auth_token = io::load_token_file(token_file);
+    if (!tls.client_enabled() && (!tls.certificate.empty() || !tls.private_key.empty() || !tls.server_name.empty()))
+      throw std::runtime_error("--tls-cert / --tls-key / --tls-server-name need --tls-ca (TLS is off without it)");
+    if (tls.client_enabled()) {
+      o.client.tls = net::make_client_tls_context(tls);
+      o.client.tls_server_name = tls.server_name;
+    }
     o.watchdog = std::chrono::milliseconds(watchdog_ms);
     auto last_print = std::chrono::steady_clock::time_point{};
     control_client::VisionLink link(

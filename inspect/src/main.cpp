@@ -23,6 +23,7 @@
 #include "vgrasp/io/operator_script_yaml.hpp"
 #include "vgrasp/io/token_file.hpp"
 #include "vgrasp/net/client.hpp"
+#include "vgrasp/net/tls_cli.hpp"
 #include "vgrasp/proto/convert.hpp"
 
 using namespace vgrasp;
@@ -33,6 +34,7 @@ namespace {
 struct Common {
   std::string server = "127.0.0.1:7450";
   std::string auth_token;
+  net::TlsFiles tls;
   std::string log_level = "warn";
   double duration_s = 0;
   std::uint64_t count = 0;
@@ -49,7 +51,12 @@ int run_client(const Common& c, v1::Role role, const std::string& name,
   net::ClientOptions o;
   o.server = net::parse_endpoint(c.server, "--server");
   o.max_connect_attempts = c.connect_attempts;
+  if (c.tls.client_enabled()) {
+    o.tls = net::make_client_tls_context(c.tls);
+    o.tls_server_name = c.tls.server_name;
+  }
   int rc = 0;
+  bool handshake_done = false;
   std::unique_ptr<net::ReconnectingClient> client;
   asio::signal_set signals(io, SIGINT, SIGTERM, SIGPIPE);
   asio::steady_timer deadline(io), tick(io);
@@ -67,6 +74,7 @@ int run_client(const Common& c, v1::Role role, const std::string& name,
       io, o, hello,
       net::ReconnectingClient::Handlers{
           [&](const net::Session::Ptr& s) {
+            handshake_done = true;
             if (on_connected) on_connected(s);
           },
           [&](const net::Session::Ptr& s, const v1::Envelope& e, const std::string& body) {
@@ -74,7 +82,7 @@ int run_client(const Common& c, v1::Role role, const std::string& name,
           },
           [&](const std::string& why) {
             std::cerr << "inspect: disconnected: " << why << "\n";
-            finish(rc);
+            finish(handshake_done ? rc : 4);  // never got as far as the server's Hello: an error
           },
           [&](const std::string& why) {
             std::cerr << "inspect: " << why << "\n";
@@ -128,6 +136,7 @@ int main(int argc, char** argv) {
   app.add_option("--log-level", c.log_level, "trace|debug|info|warn|error|off")->capture_default_str();
   std::string token_file;
   app.add_option("--auth-token-file", token_file, "shared token for a server that requires one (file, chmod 600)");
+  net::add_tls_client_flags(app, c.tls);
 
   auto* echo = app.add_subcommand("echo", "print each message as one line of JSON");
   std::vector<std::string> types;
@@ -154,6 +163,8 @@ int main(int argc, char** argv) {
   play->add_option("--port", po.server.port, "TCP port (0 = ephemeral, printed)")->capture_default_str();
   play->add_option("--rate", po.rate, "speed factor (1 = recorded speed, 0 = flat out)")->capture_default_str();
   play->add_flag("--loop", po.loop, "replay forever");
+  net::TlsFiles play_tls;
+  net::add_tls_server_flags(*play, play_tls);
   play->add_option("--wait-clients", po.wait_for_clients, "start once this many clients are connected")
       ->capture_default_str();
 
@@ -175,6 +186,9 @@ int main(int argc, char** argv) {
   try {
     log::setup_logging("inspect", c.log_level);
     if (!token_file.empty()) c.auth_token = io::load_token_file(token_file);
+    if (!c.tls.client_enabled() && (!c.tls.certificate.empty() || !c.tls.private_key.empty()) && !play->parsed())
+      throw std::runtime_error("--tls-cert / --tls-key need --tls-ca (TLS is off without it)");
+    if (play_tls.server_enabled()) po.server.tls = net::make_server_tls_context(play_tls);
     if (echo->parsed()) {
       google::protobuf::util::JsonPrintOptions jo;
       jo.preserve_proto_field_names = true;

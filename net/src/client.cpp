@@ -75,8 +75,9 @@ asio::awaitable<void> ReconnectingClient::run() {
     Session::Handlers h;
     h.on_ready = [this, alive](const Session::Ptr& s) {
       if (!*alive) return;
-      log::info("connected to {} ({} {}, protocol {}.{})", s->peer(), v1::Role_Name(s->peer_hello().role()),
-                s->peer_hello().name(), s->peer_hello().protocol_major(), s->peer_hello().protocol_minor());
+      log::info("connected to {} ({} {}, protocol {}.{}{}{})", s->peer(), v1::Role_Name(s->peer_hello().role()),
+                s->peer_hello().name(), s->peer_hello().protocol_major(), s->peer_hello().protocol_minor(),
+                s->tls_summary().empty() ? "" : ", ", s->tls_summary());
       if (handlers_.on_connected) handlers_.on_connected(s);
     };
     h.on_message = [this, alive](const Session::Ptr& s, const v1::Envelope& e, const std::string& body) {
@@ -87,13 +88,17 @@ asio::awaitable<void> ReconnectingClient::run() {
       close_reason = reason;
       wait_.cancel();
     };
-    session_ = Session::create(std::move(socket), hello_, options_.session, std::move(h));
+    TlsSide tls{options_.tls, true,
+                options_.tls_server_name.empty() ? options_.server.host : options_.tls_server_name};
+    session_ = Session::create(std::move(socket), hello_, options_.session, std::move(h), std::move(tls));
     session_->start();
     while (*alive && !session_->closed()) {
       wait_.expires_at(asio::steady_timer::time_point::max());
       co_await wait_.async_wait(asio::redirect_error(asio::use_awaitable, ec));
     }
     if (!*alive) co_return;
+    if (!session_->ready() && !options_.tls && close_reason == "peer closed the connection")
+      close_reason += " before sending its Hello (a TLS server? then connect with --tls-ca)";
     session_.reset();
     log::warn("disconnected from {}: {}", options_.server.to_string(), close_reason);
     if (handlers_.on_disconnected) handlers_.on_disconnected(close_reason);

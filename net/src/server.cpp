@@ -76,9 +76,9 @@ asio::awaitable<void> Server::accept_loop() {
     Session::Handlers h;
     h.on_ready = [this, alive](const Session::Ptr& s) {
       if (!*alive) return;
-      log::info("client {} connected: {} ({}, protocol {}.{})", s->peer(), s->peer_hello().name(),
+      log::info("client {} connected: {} ({}, protocol {}.{}{}{})", s->peer(), s->peer_hello().name(),
                 v1::Role_Name(s->peer_hello().role()), s->peer_hello().protocol_major(),
-                s->peer_hello().protocol_minor());
+                s->peer_hello().protocol_minor(), s->tls_summary().empty() ? "" : ", ", s->tls_summary());
       if (handlers_.on_client_ready) handlers_.on_client_ready(s);
     };
     h.on_message = [this, alive](const Session::Ptr& s, const v1::Envelope& e, const std::string&) {
@@ -91,7 +91,8 @@ asio::awaitable<void> Server::accept_loop() {
       sessions_.erase(s);
       if (s->ready() && handlers_.on_client_closed) handlers_.on_client_closed(s, reason);
     };
-    auto session = Session::create(std::move(socket), hello_, options_.session, std::move(h));
+    auto session =
+        Session::create(std::move(socket), hello_, options_.session, std::move(h), TlsSide{options_.tls, false, {}});
     log::debug("client {} accepted, waiting for Hello", session->peer());
     sessions_.insert(session);
     session->start();

@@ -1,5 +1,8 @@
 #include "vgrasp/net/session.hpp"
 
+#include <openssl/ssl.h>
+#include <openssl/x509.h>
+#include <openssl/x509v3.h>
 
 #include "vgrasp/io/log.hpp"
 #include "vgrasp/proto/convert.hpp"
@@ -39,26 +42,44 @@ bool tokens_equal(const std::string& a, const std::string& b) {
 }
 }  // namespace
 
-Session::Ptr Session::create(tcp::socket socket, v1::Hello local_hello, SessionOptions options, Handlers handlers) {
-  return Ptr(new Session(std::move(socket), std::move(local_hello), options, std::move(handlers)));
+Session::Ptr Session::create(tcp::socket socket, v1::Hello local_hello, SessionOptions options, Handlers handlers,
+                             TlsSide tls) {
+  return Ptr(new Session(std::move(socket), std::move(local_hello), options, std::move(handlers), std::move(tls)));
 }
 
-Session::Session(tcp::socket socket, v1::Hello local_hello, SessionOptions options, Handlers handlers)
-    : socket_(std::move(socket)),
+Session::Session(tcp::socket socket, v1::Hello local_hello, SessionOptions options, Handlers handlers, TlsSide tls)
+    : tls_side_(std::move(tls)),
       local_hello_(std::move(local_hello)),
       options_(options),
       handlers_(std::move(handlers)),
       decoder_(options.max_message_bytes),
       queue_(options.max_queued_frames),
-      wake_writer_(socket_.get_executor()),
-      tick_(socket_.get_executor()),
+      wake_writer_(socket.get_executor()),
+      tick_(socket.get_executor()),
       read_buffer_(64 * 1024) {
   boost::system::error_code ec;
-  const auto ep = socket_.remote_endpoint(ec);
+  const auto ep = socket.remote_endpoint(ec);
   peer_ = ec ? std::string("(unknown peer)") : ep.address().to_string() + ":" + std::to_string(ep.port());
-  socket_.set_option(tcp::no_delay(true), ec);
+  socket.set_option(tcp::no_delay(true), ec);
   if (options_.socket_send_buffer_bytes > 0)
-    socket_.set_option(asio::socket_base::send_buffer_size(options_.socket_send_buffer_bytes), ec);
+    socket.set_option(asio::socket_base::send_buffer_size(options_.socket_send_buffer_bytes), ec);
+  if (tls_side_) {
+    tls_.emplace(std::move(socket), *tls_side_.context);
+    if (tls_side_.client && !tls_side_.verify_name.empty()) {
+      SSL* ssl = tls_->native_handle();
+      const std::string& name = tls_side_.verify_name;
+      boost::system::error_code addr_ec;
+      asio::ip::make_address(name, addr_ec);
+      if (!addr_ec) {
+        X509_VERIFY_PARAM_set1_ip_asc(SSL_get0_param(ssl), name.c_str());  // an IP: match the certificate's IP SAN
+      } else {
+        SSL_set_tlsext_host_name(ssl, name.c_str());  // SNI
+        SSL_set1_host(ssl, name.c_str());             // and the certificate must carry the name
+      }
+    }
+  } else {
+    plain_.emplace(std::move(socket));
+  }
 }
 
 Session::~Session() = default;
@@ -67,11 +88,37 @@ void Session::start() {
   started_ = last_received_ = std::chrono::steady_clock::now();
   v1::Envelope hello;
   *hello.mutable_hello() = local_hello_;
-  send(hello);
+  send(hello);  // queued; written once the (TLS) connection is up
   auto self = shared_from_this();
-  asio::co_spawn(socket_.get_executor(), [self] { return self->read_loop(); }, asio::detached);
-  asio::co_spawn(socket_.get_executor(), [self] { return self->write_loop(); }, asio::detached);
-  asio::co_spawn(socket_.get_executor(), [self] { return self->timer_loop(); }, asio::detached);
+  asio::co_spawn(socket().get_executor(), [self] { return self->handshake_then_run(); }, asio::detached);
+  asio::co_spawn(socket().get_executor(), [self] { return self->timer_loop(); }, asio::detached);
+}
+
+awaitable<void> Session::handshake_then_run() {
+  auto self = shared_from_this();
+  if (tls_) {
+    boost::system::error_code ec;
+    co_await tls_->async_handshake(tls_side_.client ? ssl::stream_base::client : ssl::stream_base::server,
+                                   redirect_error(use_awaitable, ec));
+    if (closed_) co_return;
+    if (ec) {
+      const std::string why = "TLS handshake failed: " + describe_tls_error(ec, tls_->native_handle());
+      log::warn("peer {}: {}", peer_, why);
+      close(why);
+      co_return;
+    }
+    tls_established_ = true;
+    SSL* ssl = tls_->native_handle();
+    tls_summary_ = std::string(SSL_get_version(ssl)) + " " + SSL_get_cipher_name(ssl);
+    if (X509* cert = SSL_get1_peer_certificate(ssl)) {
+      char name[256] = {};
+      X509_NAME_get_text_by_NID(X509_get_subject_name(cert), NID_commonName, name, sizeof name);
+      tls_summary_ += std::string(", peer certificate CN=") + name;
+      X509_free(cert);
+    }
+  }
+  asio::co_spawn(socket().get_executor(), [self] { return self->read_loop(); }, asio::detached);
+  asio::co_spawn(socket().get_executor(), [self] { return self->write_loop(); }, asio::detached);
 }
 
 bool Session::send(const v1::Envelope& envelope, Conflation key) {
@@ -113,8 +160,8 @@ void Session::close(const std::string& reason) {
   if (closed_) return;
   closed_ = true;
   boost::system::error_code ec;
-  socket_.shutdown(tcp::socket::shutdown_both, ec);
-  socket_.close(ec);
+  socket().shutdown(tcp::socket::shutdown_both, ec);
+  socket().close(ec);
   wake_writer_.cancel();
   tick_.cancel();
   if (handlers_.on_closed) {
@@ -130,16 +177,18 @@ awaitable<void> Session::read_loop() {
   while (!closed_) {
     boost::system::error_code ec;
     const std::size_t n =
-        co_await socket_.async_read_some(asio::buffer(read_buffer_), redirect_error(use_awaitable, ec));
+        tls_ ? co_await tls_->async_read_some(asio::buffer(read_buffer_), redirect_error(use_awaitable, ec))
+             : co_await plain_->async_read_some(asio::buffer(read_buffer_), redirect_error(use_awaitable, ec));
     if (closed_) break;
     if (ec) {
-      if (ec == asio::error::eof || ec == asio::error::connection_reset) {
+      // A TLS peer that closes its socket without close_notify reads as a truncated stream.
+      if (ec == asio::error::eof || ec == asio::error::connection_reset || ec == ssl::error::stream_truncated) {
         if (decoder_.finish() == proto::FrameDecoder::Status::kError)
           close("disconnected mid-message: " + decoder_.failure().message);
         else
           close(ec == asio::error::eof ? "peer closed the connection" : "connection reset by peer");
       } else {
-        close("read failed: " + ec.message());
+        close("read failed: " + (tls_ ? describe_tls_error(ec, nullptr) : ec.message()));
       }
       break;
     }
@@ -228,7 +277,10 @@ awaitable<void> Session::write_loop() {
     }
     boost::system::error_code ec;
     in_flight_ = batch.size();
-    co_await asio::async_write(socket_, buffers, redirect_error(use_awaitable, ec));
+    if (tls_)
+      co_await asio::async_write(*tls_, buffers, redirect_error(use_awaitable, ec));
+    else
+      co_await asio::async_write(*plain_, buffers, redirect_error(use_awaitable, ec));
     in_flight_ = 0;
     if (closed_) break;
     if (ec) {
@@ -252,6 +304,10 @@ awaitable<void> Session::timer_loop() {
       }
       tick_.expires_at(flush_deadline_);
     } else {
+      if (tls_ && !tls_established_ && now - started_ > options_.hello_timeout) {
+        close("no TLS handshake within " + std::to_string(options_.hello_timeout.count()) + " ms");
+        break;
+      }
       if (!ready_ && now - started_ > options_.hello_timeout) {
         fail(v1::UNEXPECTED_MESSAGE, "no Hello received within " +
                                          std::to_string(options_.hello_timeout.count()) + " ms");

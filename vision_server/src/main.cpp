@@ -7,6 +7,7 @@
 
 #include "vgrasp/io/log.hpp"
 #include "vgrasp/io/token_file.hpp"
+#include "vgrasp/net/tls_cli.hpp"
 #include "vgrasp/vision_server/vision_server.hpp"
 
 using namespace vgrasp;
@@ -72,6 +73,8 @@ int main(int argc, char** argv) {
   std::string token_file;
   app.add_option("--auth-token-file", token_file,
                  "require this shared token (file, first line, chmod 600) in every client's Hello");
+  net::TlsFiles tls;
+  net::add_tls_server_flags(app, tls);
   app.add_option("--log-level", log_level, "trace|debug|info|warn|error|off")->capture_default_str();
   app.add_option("--log-file", log_file, "also log to this file");
   CLI11_PARSE(app, argc, argv);
@@ -85,10 +88,16 @@ int main(int argc, char** argv) {
     if (o.show && !std::getenv("DISPLAY") && !std::getenv("WAYLAND_DISPLAY") && !std::getenv("QT_QPA_PLATFORM"))
       throw std::runtime_error("--show needs a display: DISPLAY is not set");
     if (!token_file.empty()) o.server.session.required_token = io::load_token_file(token_file);
-    if (o.server.session.required_token.empty() && o.server.bind_address != "127.0.0.1" &&
-        o.server.bind_address != "::1")
-      log::warn("listening on {} without --auth-token-file: anyone on the network can read the stream and send "
-                "commands", o.server.bind_address);
+    if (!tls.server_enabled() && (!tls.ca.empty() || !tls.private_key.empty()))
+      throw std::runtime_error("--tls-client-ca / --tls-key need --tls-cert (the server certificate)");
+    if (tls.server_enabled()) o.server.tls = net::make_server_tls_context(tls);
+    const bool loopback = o.server.bind_address == "127.0.0.1" || o.server.bind_address == "::1";
+    if (!loopback && o.server.session.required_token.empty() && !tls.require_client_certificate)
+      log::warn("listening on {} without --auth-token-file or --tls-require-client-cert: anyone on the network can "
+                "read the stream and send commands", o.server.bind_address);
+    if (!loopback && !o.server.tls)
+      log::warn("listening on {} without TLS (--tls-cert): the stream and the token travel in clear text",
+                o.server.bind_address);
     o.adapt_to_lighting = !no_adapt;
     o.server.session.heartbeat_period = std::chrono::milliseconds(heartbeat_ms);
     o.server.session.max_message_bytes = max_message_bytes;

@@ -28,6 +28,10 @@ struct ClientOptions {
   std::chrono::milliseconds backoff_max{500};
   bool reconnect = true;  ///< false: give up after the first session ends or the first connect fails
   int max_connect_attempts = 0;  ///< 0 = unlimited
+  /// TLS client context (make_client_tls_context); null = plain TCP.
+  std::shared_ptr<ssl::context> tls;
+  /// Name the server's certificate must carry; empty = server.host.
+  std::string tls_server_name;
 };
 
 class ReconnectingClient {

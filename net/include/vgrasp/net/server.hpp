@@ -19,6 +19,8 @@ struct ServerOptions {
   std::uint16_t port = 0;                  ///< 0 = ephemeral (see Server::port())
   std::size_t max_clients = 256;
   SessionOptions session;
+  /// TLS server context (make_server_tls_context); null = plain TCP.
+  std::shared_ptr<ssl::context> tls;
 };
 
 class Server {

@@ -5,18 +5,22 @@
 // queue (send_queue.hpp), periodic Heartbeats, a Hello deadline and an optional
 // silence watchdog. Protocol violations are answered with a fatal Error and the
 // connection is closed after a short flush; nothing a peer sends can throw out
-// of the session. All member functions must be called on the io_context's
+// of the session. With TLS (tls.hpp) the handshake comes first, bounded by the
+// Hello deadline; a failed handshake closes the connection before a single
+// protocol byte is read or written. All member functions must be called on the io_context's
 // (single) thread; the session keeps itself alive while its coroutines run.
 
 #include <chrono>
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "vgrasp/net/asio.hpp"
 #include "vgrasp/net/send_queue.hpp"
+#include "vgrasp/net/tls.hpp"
 #include "vgrasp/proto/codec.hpp"
 
 namespace vgrasp::net {
@@ -57,7 +61,8 @@ class Session : public std::enable_shared_from_this<Session> {
     std::function<void(const Ptr&, const std::string& reason)> on_closed;  ///< exactly once
   };
 
-  static Ptr create(tcp::socket socket, v1::Hello local_hello, SessionOptions options, Handlers handlers);
+  static Ptr create(tcp::socket socket, v1::Hello local_hello, SessionOptions options, Handlers handlers,
+                    TlsSide tls = {});
   ~Session();
 
   void start();
@@ -77,19 +82,27 @@ class Session : public std::enable_shared_from_this<Session> {
   bool closed() const { return closed_; }
   const v1::Hello& peer_hello() const { return peer_hello_; }
   const std::string& peer() const { return peer_; }
+  /// "TLSv1.3 TLS_AES_256_GCM_SHA384, peer CN=…" once the handshake is done; empty on plain TCP.
+  const std::string& tls_summary() const { return tls_summary_; }
   const SessionStats& stats() const { return stats_; }
   /// Frames queued or being written.
   std::size_t queued() const { return queue_.size() + in_flight_; }
 
  private:
-  Session(tcp::socket socket, v1::Hello local_hello, SessionOptions options, Handlers handlers);
+  Session(tcp::socket socket, v1::Hello local_hello, SessionOptions options, Handlers handlers, TlsSide tls);
+  tcp::socket& socket() { return tls_ ? tls_->next_layer() : *plain_; }
+  asio::awaitable<void> handshake_then_run();
   asio::awaitable<void> read_loop();
   asio::awaitable<void> write_loop();
   asio::awaitable<void> timer_loop();
   void handle_frame(const std::string& body);
   void close_after_flush();
 
-  tcp::socket socket_;
+  std::optional<tcp::socket> plain_;                   // exactly one of plain_ and tls_ is set
+  std::optional<ssl::stream<tcp::socket>> tls_;
+  TlsSide tls_side_;
+  std::string tls_summary_;
+  bool tls_established_ = false;
   v1::Hello local_hello_;
   v1::Hello peer_hello_;
   SessionOptions options_;
