@@ -58,7 +58,15 @@ TEST(Load, SixtyFourSubscribersFastSlowAndStalledWithBoundedMemory) {
   const std::uint64_t frames0 = server.server().stats().frames;
   std::vector<char> buf(1 << 16);
   v1::Envelope e;
-  while (std::chrono::steady_clock::now() - t0 < std::chrono::seconds(4)) {
+  // At least 4 s and at least 240 pipeline frames (enough to fill the stalled peers'
+  // socket buffers several times over), whichever is later; at most 30 s (a slow build,
+  // e.g. under the sanitizers, runs the pipeline ten times slower).
+  auto running = [&] {
+    const auto elapsed = std::chrono::steady_clock::now() - t0;
+    if (elapsed > std::chrono::seconds(30)) return false;
+    return elapsed < std::chrono::seconds(4) || server.server().stats().frames - frames0 < 240;
+  };
+  while (running()) {
     if (rss_after_warmup == 0 && std::chrono::steady_clock::now() - t0 > std::chrono::seconds(1)) rss_after_warmup = rss_kib();
     std::vector<pollfd> fds;
     std::vector<Subscriber*> who;
@@ -116,7 +124,13 @@ TEST(Load, SixtyFourSubscribersFastSlowAndStalledWithBoundedMemory) {
   EXPECT_EQ(fast_gaps, 0u) << "fast subscribers lose nothing";
   EXPECT_EQ(backwards, 0u) << "observations never go backwards";
   EXPECT_GT(replaced, 0u) << "slow and stalled subscribers only get newer observations";
+#if defined(__SANITIZE_ADDRESS__)
+  // ASan keeps freed blocks in its quarantine (up to 256 MiB) on purpose: RSS grows
+  // without a leak, so the bound is only meaningful in a normal build.
+  std::printf("load: RSS bound not checked under AddressSanitizer (quarantine)\n");
+#else
   EXPECT_LT(rss_end - rss_after_warmup, 32 * 1024) << "memory stays bounded";
+#endif
 }
 
 }  // namespace

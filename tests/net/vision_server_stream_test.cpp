@@ -99,11 +99,12 @@ TEST(VisionServerStream, ClientThatNeverReadsDoesNotSlowTheOthers) {
   RawClient fast(server.port());
   fast.send_hello();
   ASSERT_TRUE(fast.next_of(Case::kMarkerObservation));
-  // Over ~1.5 s the fast client must see every frame the server published (no gaps),
-  // while the stalled ones' kernel buffers fill and their queues conflate.
+  // Over 150 frames (~1.3 s at 120 fps; longer in a slow build, at most 30 s) the fast
+  // client must see every frame the server published (no gaps), while the stalled
+  // ones' kernel buffers fill and their queues conflate.
   std::uint64_t first = 0, last = 0, received = 0;
   const auto t0 = std::chrono::steady_clock::now();
-  while (std::chrono::steady_clock::now() - t0 < std::chrono::milliseconds(1500)) {
+  while (received < 150 && std::chrono::steady_clock::now() - t0 < std::chrono::seconds(30)) {
     auto e = fast.next_of(Case::kMarkerObservation);
     ASSERT_TRUE(e);
     const auto seq = e->marker_observation().frame_sequence();
@@ -111,7 +112,7 @@ TEST(VisionServerStream, ClientThatNeverReadsDoesNotSlowTheOthers) {
     last = seq;
     ++received;
   }
-  ASSERT_GT(received, 20u);
+  ASSERT_GE(received, 150u);
   const double ratio = static_cast<double>(received) / static_cast<double>(last - first + 1);
   EXPECT_GE(ratio, 0.98) << received << " of " << last - first + 1 << " frames";
   // The stalled clients are still connected: their unsent observations were replaced

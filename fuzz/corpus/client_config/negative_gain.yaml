@@ -1,0 +1,2 @@
+gaze:
+  lambda_per_s: -1
