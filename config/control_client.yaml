@@ -44,6 +44,8 @@ grasp:                       # thesis Sec. 6.2; the IK decision is decide_grasp 
   grip_tol_m: 0.004
   lift_height_m: 0.05
   table_clearance_m: 0.02    # the arm stays this far above the table top (the box's bottom)
+  box_clearance_m: 0.015     # and this far outside the box (link radius + margin)...
+  finger_length_m: 0.055     # ...except the fingers, this long before the gripper point (the palm counts)
   phase_timeout_s: 10
 behaviour:
   tick_hz: 100

@@ -349,7 +349,7 @@ Behaviour::StepPlan Behaviour::plan_step(const Pose& X_BO) const {
     p_end = Vec2(std::sin(psi_end) / kappa, (1.0 - std::cos(psi_end)) / kappa);
   }
   const Vec2 n_face = X_BF.linear().col(2).head<2>().normalized();  // out of the face, towards the robot
-  const Vec2 rel = Vec2(p_end - p_box.head<2>());
+  const Vec2 rel = Vec2(p_end - X_BF.translation().head<2>());      // from the face (the table's front edge)
   const double in_front = rel.dot(n_face), beside = std::abs(rel.dot(Vec2(-n_face.y(), n_face.x())));
   if (in_front < cfg_.walk.min_face_distance_m && beside < cfg_.walk.table_half_width_m) plan.blocked = true;
   // Walked past it: the box is no longer ahead of the body (it cannot step back or sideways).
@@ -361,33 +361,64 @@ control::GraspDecision Behaviour::decide(const Pose& X_BO, const Vec6d& q_seed) 
   control::GraspDecision d = control::decide_grasp(desc_, face_pose(X_BO), cfg_.box, q_seed, cfg_.grasp.options);
   if (!d.graspable) return d;
   // The arm must pass above the table top (the box's bottom face) wherever it is over the
-  // table (behind the marked face): at pre-grasp, grasp and on the straight line between.
+  // table (behind the marked face), and outside the box but for the fingers: at pre-grasp,
+  // grasp and on the straight line between.
   const Pose X_OB = face_pose(X_BO).inverse();
   const double y_top = -0.5 * cfg_.box.height_m;
-  auto clear = [&](const Vec6d& q) -> int {
+  const double bc = cfg_.grasp.box_clearance_m;
+  struct Hit {
+    int link = 0;
+    bool box = false;
+  };
+  auto clear = [&](const Vec6d& q) -> Hit {
     control::ChainFrames f;
     control::chain_frames(desc_.right_arm, q, f);
+    const Vec3 p_tool = f.X_BT.translation();
     for (int i = 0; i < f.n; ++i) {
       const Vec3 a = f.X_Bi[i].translation(), b = f.X_Bi[i + 1].translation();
-      for (int k = 0; k <= 10; ++k) {
-        const Vec3 p_O = X_OB * (a + (b - a) * (k / 10.0));
-        if (p_O.z() < cfg_.grasp.table_clearance_m && p_O.y() < y_top + cfg_.grasp.table_clearance_m) return i + 1;
+      const int n = std::max(10, static_cast<int>(std::ceil((b - a).norm() / 0.01)));
+      for (int k = 0; k <= n; ++k) {
+        const Vec3 p_B = a + (b - a) * (static_cast<double>(k) / n);
+        const Vec3 p_O = X_OB * p_B;
+        if (p_O.z() < cfg_.grasp.table_clearance_m && p_O.y() < y_top + cfg_.grasp.table_clearance_m) return {i + 1, false};
+        // The box's centre is half its depth behind the face (frame O's axes).
+        if ((p_B - p_tool).norm() >= cfg_.grasp.finger_length_m && std::abs(p_O.x()) < 0.5 * cfg_.box.width_m + bc &&
+            std::abs(p_O.y()) < 0.5 * cfg_.box.height_m + bc && std::abs(p_O.z() + 0.5 * cfg_.box.depth_m) < 0.5 * cfg_.box.depth_m + bc)
+          return {i + 1, true};
       }
     }
-    return 0;
+    return {};
   };
-  std::vector<Vec6d> path = straight_line_path(d.target.X_BG_pregrasp, d.target.X_BG, d.q_pregrasp, d.q_grasp);
+  std::vector<Vec6d> path = straight_line_path(d.target.X_BG_pregrasp, d.target.X_BG, d.q_pregrasp,
+                                               cfg_.grasp.options.limit_margin_rad);
+  if (path.empty()) {
+    d.graspable = false;
+    d.reason = "no straight approach from the pre-grasp to the grasp inside the arm's joint limits";
+    return d;
+  }
+  d.q_grasp = path.back();  // the grasp on the branch the approach follows
   path.push_back(d.q_pregrasp);
-  for (const auto& q : path)
-    if (const int link = clear(q)) {
+  const std::size_t approach_samples = path.size();
+  // And the move from the arm's pose now to the pre-grasp, as a position-controlled arm
+  // makes it: every joint towards its target at its own velocity limit (50 Hz samples).
+  {
+    Vec6d q = q_seed;
+    for (int it = 0; it < 2000 && (q - d.q_pregrasp).cwiseAbs().maxCoeff() > 1e-6; ++it) {
+      for (int i = 0; i < 6; ++i) {
+        const double step = desc_.right_arm.joints[static_cast<std::size_t>(i)].max_velocity_rad_s * 0.02;
+        q[i] += std::clamp(d.q_pregrasp[i] - q[i], -step, step);
+      }
+      path.push_back(q);
+    }
+  }
+  for (std::size_t k = 0; k < path.size(); ++k)
+    if (const Hit hit = clear(path[k]); hit.link != 0) {
+      const char* where = k < approach_samples ? "between pre-grasp and grasp" : "on the way to the pre-grasp";
       d.graspable = false;
-      d.reason = fmt::format("the arm would pass below the table top (link {}) between pre-grasp and grasp", link);
+      d.reason = hit.box ? fmt::format("the arm (link {}) would pass within {:.0f} mm of the box {}", hit.link, bc * 1000, where)
+                         : fmt::format("the arm would pass below the table top (link {}) {}", hit.link, where);
       return d;
     }
-  if (path.size() == 2) {  // only q_grasp and q_pregrasp: no IK along the straight line
-    d.graspable = false;
-    d.reason = "no straight approach from the pre-grasp to the grasp inside the arm's workspace";
-  }
   return d;
 }
 
@@ -449,11 +480,9 @@ void Behaviour::approach_tick(const RobotState& rs) {
     // The lift pose, verified now, so LIFT never commands an unverified motion.
     Pose X_BG_lift = d.target.X_BG;
     X_BG_lift.translation().z() += cfg_.grasp.lift_height_m;
-    control::IkOptions o;
-    o.limit_margin_rad = 0.0;
-    const auto lift = control::solve_arm_ik(desc_.right_arm, X_BG_lift, d.q_grasp, o);
-    lift_ok_ = lift.status == control::IkStatus::kSolved;
-    if (lift_ok_) q_lift_ = lift.q.head<6>();
+    const auto lift = straight_line_path(d.target.X_BG, X_BG_lift, d.q_grasp);
+    lift_ok_ = !lift.empty();
+    if (lift_ok_) q_lift_ = lift.back();
     robot_.note_verified_grasp(d.q_grasp, std::min(desc_.gripper.max_rad, d.target.opening_m + 0.01));
     robot_.command_gripper(std::min(desc_.gripper.max_rad, d.target.opening_m + 0.01));
     robot_.command_arm(d.q_pregrasp);
@@ -509,13 +538,18 @@ void Behaviour::reach_tick(const RobotState& rs) {
       // IK-solved from the previous one), so the hand does not sweep into the box.
       reach_phase_ = 1;
       state_since_ = t_;
-      approach_path_ = straight_line_path(d.target.X_BG_pregrasp, d.target.X_BG, d.q_pregrasp, d.q_grasp);
+      approach_path_ = straight_line_path(d.target.X_BG_pregrasp, d.target.X_BG, d.q_pregrasp,
+                                          cfg_.grasp.options.limit_margin_rad);
+      if (approach_path_.empty()) approach_path_ = {d.q_grasp};  // cannot happen: decide() built the same path
       approach_index_ = 0;
       robot_.command_arm(approach_path_.front());
       log::info("behaviour: pre-grasp reached; approach the grasp point along {} waypoints", approach_path_.size());
       if (log_) log_->write(merged("command", json{{"command", "arm"}, {"q_rad", vec(approach_path_.front())}, {"target", "approach"}}));
     } else if (reach_phase_ == 1 && approach_index_ + 1 < approach_path_.size()) {
-      if (inf_norm(rs.q_arm - approach_path_[approach_index_]) <= 3 * cfg_.grasp.arm_tol_rad) {
+      // Next waypoint only once this one is reached to within arm_tol: a looser tolerance
+      // lets the arm lag, and its joints (each at its own speed) bow the hand off the
+      // straight line by centimetres, into the box's face (found by the trials).
+      if (inf_norm(rs.q_arm - approach_path_[approach_index_]) <= cfg_.grasp.arm_tol_rad) {
         ++approach_index_;
         robot_.command_arm(approach_path_[approach_index_]);
       }
@@ -549,7 +583,9 @@ void Behaviour::reach_tick(const RobotState& rs) {
     if (lift_ok_) {
       Pose X_BG_lift = d.target.X_BG;
       X_BG_lift.translation().z() += cfg_.grasp.lift_height_m;
-      approach_path_ = straight_line_path(d.target.X_BG, X_BG_lift, rs.q_arm, q_lift_);
+      approach_path_ = straight_line_path(d.target.X_BG, X_BG_lift, rs.q_arm);
+      if (approach_path_.empty()) approach_path_ = {q_lift_};
+      q_lift_ = approach_path_.back();
       approach_index_ = 0;
       robot_.command_arm(approach_path_.front());
       if (log_) log_->write(merged("command", json{{"command", "arm"}, {"q_rad", vec(q_lift_)}, {"target", "lift"}}));
@@ -570,28 +606,28 @@ void Behaviour::reach_tick(const RobotState& rs) {
 }
 
 std::vector<Vec6d> Behaviour::straight_line_path(const Pose& X_from, const Pose& X_to, const Vec6d& q_from,
-                                                 const Vec6d& q_to) const {
-  // Waypoints 1 cm apart on the straight line (orientation of X_to), each IK-solved from the
-  // previous one; the last is q_to. Any waypoint without IK: just q_to (a joint-space move).
+                                                 double final_margin_rad) const {
+  // Each waypoint from the previous one by damped least squares: a fresh analytic IK could
+  // pick another branch at the end and swing the whole arm through the box (found by the
+  // trials: the wrist swept the box's face between the last two waypoints).
   std::vector<Vec6d> path;
   const Vec3 p0 = X_from.translation(), p1 = X_to.translation();
   const int n = std::max(1, static_cast<int>(std::ceil((p1 - p0).norm() / 0.01)));
   path.reserve(static_cast<std::size_t>(n));
   control::IkOptions o;
   o.limit_margin_rad = 0.0;
+  o.position_tol_m = 1e-5;
+  o.rotation_tol_rad = 1e-4;
   Vec6d seed = q_from;
-  for (int k = 1; k < n; ++k) {
+  for (int k = 1; k <= n; ++k) {
     Pose X = X_to;
     X.translation() = p0 + (p1 - p0) * (static_cast<double>(k) / n);
-    const auto ik = control::solve_arm_ik(desc_.right_arm, X, seed, o);
-    if (ik.status != control::IkStatus::kSolved) {
-      path.clear();
-      break;
-    }
+    if (k == n) o.limit_margin_rad = final_margin_rad;
+    const auto ik = control::solve_ik_dls(desc_.right_arm, X, seed, o);
+    if (ik.status != control::IkStatus::kSolved) return {};
     seed = ik.q.head<6>();
     path.push_back(seed);
   }
-  path.push_back(q_to);
   return path;
 }
 

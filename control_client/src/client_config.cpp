@@ -204,6 +204,8 @@ ClientConfig parse_client_config(const std::string& yaml_text, const std::string
       {"grip_tol_m", [&](N n, K k) { c.grasp.grip_tol_m = p.positive(n, k); }},
       {"lift_height_m", [&](N n, K k) { c.grasp.lift_height_m = p.non_negative(n, k); }},
       {"table_clearance_m", [&](N n, K k) { c.grasp.table_clearance_m = p.non_negative(n, k); }},
+      {"box_clearance_m", [&](N n, K k) { c.grasp.box_clearance_m = p.non_negative(n, k); }},
+      {"finger_length_m", [&](N n, K k) { c.grasp.finger_length_m = p.non_negative(n, k); }},
       {"phase_timeout_s", [&](N n, K k) { c.grasp.phase_timeout_s = p.positive(n, k); }},
   };
   Readers behaviour{

@@ -118,7 +118,12 @@ class Behaviour {
   /// decide_grasp plus the table: the arm clear of the table top on the whole approach.
   control::GraspDecision decide(const Pose& X_BO, const Vec6d& q_seed) const;
   bool arm_at(const RobotState& rs, const Vec6d& q) const;
-  std::vector<Vec6d> straight_line_path(const Pose& X_from, const Pose& X_to, const Vec6d& q_from, const Vec6d& q_to) const;
+  /// Waypoints 1 cm apart on the straight line X_from -> X_to (orientation of X_to), each
+  /// solved by damped least squares from the previous one so the arm stays on one IK
+  /// branch; the last one reaches X_to (within the joint limits, `final_margin_rad` from
+  /// them). Empty when a waypoint has no such solution.
+  std::vector<Vec6d> straight_line_path(const Pose& X_from, const Pose& X_to, const Vec6d& q_from,
+                                        double final_margin_rad = 0.0) const;
   nlohmann::json base(const char* type) const;
   nlohmann::json merged(const char* type, const nlohmann::json& extra) const;
 

@@ -44,7 +44,7 @@ struct WalkConfig {
   /// (a small marker's normal is noisy from afar). near >= far: always the normal.
   double normal_trust_near_m = 0.8;
   double normal_trust_far_m = 1.6;
-  double min_face_distance_m = 0.22;   ///< no step ends with the pelvis nearer the box's face plane...
+  double min_face_distance_m = 0.22;   ///< no step ends with the pelvis nearer the marked face's plane...
   double table_half_width_m = 0.8;     ///< ...within this of the box sideways (the table)
   /// The walking generator's parameters for one plan (bridges that run the generator).
   control::WalkingParams walking_params(double com_height_m, double gravity_m_s2) const;
@@ -62,6 +62,10 @@ struct GraspConfig {
   double grip_tol_m = 0.004;           ///< closed = opening within box width + this
   double lift_height_m = 0.05;
   double table_clearance_m = 0.02;     ///< arm above the table top (the box's bottom) by this
+  /// The arm's links stay this far outside the box (link radius + margin), except the
+  /// last finger_length_m before the gripper point (the fingers go around the box).
+  double box_clearance_m = 0.015;
+  double finger_length_m = 0.055;  ///< shorter than the hand's 6 cm: the palm at the wrist counts
   double phase_timeout_s = 10.0;       ///< one arm/gripper motion taking longer -> FAILED
 };
 

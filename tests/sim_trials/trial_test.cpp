@@ -1,0 +1,40 @@
+// Closed-loop trials in one process (sim/trial.hpp) for placements the 200-trial run
+// found failing. With perfect perception they isolate the behaviour's own planning.
+#include <gtest/gtest.h>
+
+#include "vgrasp/control/robot_description.hpp"
+#include "vgrasp/sim/trial.hpp"
+
+namespace vgrasp::sim {
+namespace {
+
+struct Case {
+  double distance_m, bearing_deg, yaw_deg;
+};
+
+// Placements 129 and 159 of `sim_trials 200` (seed 1, the second rounded): the box close and
+// ahead. The grasp's analytic IK landed on another branch than the straight approach
+// from the pre-grasp, so the last approach waypoint swung the whole arm and the wrist
+// swept through the box's face (judged a collision, with perfect perception too). The
+// approach now follows one branch to the grasp.
+TEST(Trial, CloseBoxesAreGraspedWithoutSweepingTheArmThroughThem) {
+  for (const Case c : {Case{0.8655, -8.32, -3.12}, Case{1.13, 25.0, -12.0}}) {
+    for (const auto mode : {control_client::WalkMode::kSingleStep, control_client::WalkMode::kContinuous}) {
+      TrialSpec spec;
+      spec.perception = Perception::kPerfect;
+      spec.world.placement.distance_m = c.distance_m;
+      spec.world.placement.bearing_rad = control::deg2rad(c.bearing_deg);
+      spec.world.placement.yaw_rad = control::deg2rad(c.yaw_deg);
+      spec.client.walk.mode = mode;
+      const TrialResult r = run_trial(control::suralp_description(), spec);
+      EXPECT_EQ(r.outcome.kind, OutcomeKind::kGrasped)
+          << "box at " << c.distance_m << " m, bearing " << c.bearing_deg << " deg, yaw " << c.yaw_deg << " deg, "
+          << control_client::to_string(mode) << ": " << to_string(r.outcome.kind) << ": " << r.outcome.detail;
+      EXPECT_TRUE(r.behaviour_claimed_grasp);
+      std::printf("%s %.1f s: %s\n", to_string(r.outcome.kind), r.sim_time_s, r.outcome.detail.c_str());
+    }
+  }
+}
+
+}  // namespace
+}  // namespace vgrasp::sim
