@@ -19,6 +19,9 @@ struct Quad {
   Vec3 p0, ea, eb, n;
   double inv_la2 = 0, inv_lb2 = 0;
   double n_p0 = 0;
+  // For a ray r = (x, y, 1) hitting at t: a = t (ea_s · r) - ca, b = t (eb_s · r) - cb.
+  Vec3 ea_s, eb_s;
+  double ca = 0, cb = 0;
   cv::Vec3f bright, dark;
   const cv::Mat* texture = nullptr;
   int checker_a = 0, checker_b = 0;
@@ -55,6 +58,24 @@ void prepare_rays(const CameraIntrinsics& cam, RenderWorkspace& ws) {
   ws.ready = true;
 }
 
+// Surface id and colour of quad q at its coordinates (a, b).
+inline Hit shade(const Quad& q, double a, double b) {
+  if (q.texture) {
+    const int cols = q.texture->cols, rows = q.texture->rows;
+    const int ia = std::min(cols - 1, static_cast<int>(a * cols));
+    const int ib = std::min(rows - 1, static_cast<int>(b * rows));
+    const float v = q.texture->at<std::uint8_t>(ib, ia) / 255.0f;
+    return {q.id * 65536 + 1 + ib * cols + ia, q.dark + (q.bright - q.dark) * v};
+  }
+  if (q.checker_a > 0 && q.checker_b > 0) {
+    const int ia = std::min(q.checker_a - 1, static_cast<int>(a * q.checker_a));
+    const int ib = std::min(q.checker_b - 1, static_cast<int>(b * q.checker_b));
+    const bool dark = ((ia + ib) % 2) == 0;
+    return {q.id * 65536 + (dark ? 1 : 2), dark ? q.dark : q.bright};
+  }
+  return {q.id * 65536, q.bright};
+}
+
 inline Hit trace(const Quad* const* active, int n_active, const Vec2& ray, const cv::Vec3f& bg) {
   const Vec3 r(ray.x(), ray.y(), 1.0);
   double best_t = 1e30;
@@ -66,10 +87,9 @@ inline Hit trace(const Quad* const* active, int n_active, const Vec2& ray, const
     if (std::abs(den) < 1e-15) continue;
     const double t = q.n_p0 / den;
     if (t <= 1e-6 || t >= best_t) continue;
-    const Vec3 d = t * r - q.p0;
-    const double a = d.dot(q.ea) * q.inv_la2;
+    const double a = t * q.ea_s.dot(r) - q.ca;
     if (a < 0 || a > 1) continue;
-    const double b = d.dot(q.eb) * q.inv_lb2;
+    const double b = t * q.eb_s.dot(r) - q.cb;
     if (b < 0 || b > 1) continue;
     best_t = t;
     best = &q;
@@ -77,21 +97,7 @@ inline Hit trace(const Quad* const* active, int n_active, const Vec2& ray, const
     best_b = b;
   }
   if (!best) return {-1, bg};
-  const Quad& q = *best;
-  if (q.texture) {
-    const int cols = q.texture->cols, rows = q.texture->rows;
-    const int ia = std::min(cols - 1, static_cast<int>(best_a * cols));
-    const int ib = std::min(rows - 1, static_cast<int>(best_b * rows));
-    const float v = q.texture->at<std::uint8_t>(ib, ia) / 255.0f;
-    return {q.id * 65536 + 1 + ib * cols + ia, q.dark + (q.bright - q.dark) * v};
-  }
-  if (q.checker_a > 0 && q.checker_b > 0) {
-    const int ia = std::min(q.checker_a - 1, static_cast<int>(best_a * q.checker_a));
-    const int ib = std::min(q.checker_b - 1, static_cast<int>(best_b * q.checker_b));
-    const bool dark = ((ia + ib) % 2) == 0;
-    return {q.id * 65536 + (dark ? 1 : 2), dark ? q.dark : q.bright};
-  }
-  return {q.id * 65536, q.bright};
+  return shade(*best, best_a, best_b);
 }
 
 void compute_bbox(const CameraIntrinsics& cam, Quad& q) {
@@ -143,6 +149,10 @@ Quad make_quad(const SceneQuad& s, const Pose& X_CS, const Vec3& light_S, int id
   q.n_p0 = q.n.dot(q.p0);
   q.inv_la2 = 1.0 / q.ea.squaredNorm();
   q.inv_lb2 = 1.0 / q.eb.squaredNorm();
+  q.ea_s = q.ea * q.inv_la2;
+  q.eb_s = q.eb * q.inv_lb2;
+  q.ca = q.p0.dot(q.ea_s);
+  q.cb = q.p0.dot(q.eb_s);
   double shade = 1.0;
   if (s.shaded) {
     const Vec3 n_S = s.ea.cross(s.eb).normalized();
@@ -180,6 +190,7 @@ cv::Mat render_quads(const CameraIntrinsics& cam, std::vector<Quad>& quads, cons
   const size_t ng = ws.rays.size();
   ws.best_t.assign(ng, 1e30);
   ws.best_q.assign(ng, -1);
+  ws.best_ab.resize(ng);
   cv::parallel_for_(cv::Range(0, H + 1), [&](const cv::Range& rows) {
     for (int j = rows.start; j < rows.end; ++j)
       for (size_t k = 0; k < quads.size(); ++k) {
@@ -193,23 +204,22 @@ cv::Mat render_quads(const CameraIntrinsics& cam, std::vector<Quad>& quads, cons
           if (std::abs(den) < 1e-15) continue;
           const double t = q.n_p0 / den;
           if (t <= 1e-6 || t >= ws.best_t[g]) continue;
-          const Vec3 d = t * r - q.p0;
-          const double a = d.dot(q.ea) * q.inv_la2;
+          const double a = t * q.ea_s.dot(r) - q.ca;
           if (a < 0 || a > 1) continue;
-          const double b = d.dot(q.eb) * q.inv_lb2;
+          const double b = t * q.eb_s.dot(r) - q.cb;
           if (b < 0 || b > 1) continue;
           ws.best_t[g] = t;
           ws.best_q[g] = static_cast<int>(k);
+          ws.best_ab[g] = {a, b};
         }
       }
   });
-  // Pass 2: surface id and colour of each corner ray (re-trace against the winner only).
+  // Pass 2: surface id and colour of each corner ray, from the winner's (a, b).
   cv::parallel_for_(cv::Range(0, static_cast<int>(ng)), [&](const cv::Range& r) {
     for (int gi = r.start; gi < r.end; ++gi) {
       const size_t g = static_cast<size_t>(gi);
       const int k = ws.best_q[g];
-      const Quad* qp = k >= 0 ? &quads[static_cast<size_t>(k)] : nullptr;
-      const Hit h = qp ? trace(&qp, 1, ws.rays[g], bg) : Hit{-1, bg};
+      const Hit h = k >= 0 ? shade(quads[static_cast<size_t>(k)], ws.best_ab[g].x(), ws.best_ab[g].y()) : Hit{-1, bg};
       ws.ids[g] = h.id;
       ws.colours[g] = h.colour;
     }

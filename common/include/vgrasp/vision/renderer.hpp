@@ -106,6 +106,7 @@ struct RenderWorkspace {
   std::vector<Vec2> rays;            ///< (w+1)×(h+1) normalised rays at pixel corners
   std::vector<int> ids, best_q;
   std::vector<double> best_t;
+  std::vector<Vec2> best_ab;         ///< the nearest quad's (a, b) per corner ray
   std::vector<cv::Vec3f> colours;
   cv::Mat accum, noise, noise_field;
   bool ready = false;
