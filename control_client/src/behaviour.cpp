@@ -605,6 +605,10 @@ void Behaviour::reach_tick(const RobotState& rs) {
   }
 }
 
+namespace {
+constexpr double kMaxWaypointJumpRad = 0.3;
+}  // namespace
+
 std::vector<Vec6d> Behaviour::straight_line_path(const Pose& X_from, const Pose& X_to, const Vec6d& q_from,
                                                  double final_margin_rad) const {
   // Each waypoint from the previous one by damped least squares: a fresh analytic IK could
@@ -625,6 +629,10 @@ std::vector<Vec6d> Behaviour::straight_line_path(const Pose& X_from, const Pose&
     if (k == n) o.limit_margin_rad = final_margin_rad;
     const auto ik = control::solve_ik_dls(desc_.right_arm, X, seed, o);
     if (ik.status != control::IkStatus::kSolved) return {};
+    // A waypoint 1 cm on needs a few degrees per joint; a large jump means the solver
+    // left the branch (e.g. pushed off a joint limit by the final margin), and the arm
+    // would swing between the two waypoints (found by the trials: through the box).
+    if ((ik.q.head<6>() - seed).cwiseAbs().maxCoeff() > kMaxWaypointJumpRad) return {};
     seed = ik.q.head<6>();
     path.push_back(seed);
   }

@@ -121,7 +121,8 @@ class Behaviour {
   /// Waypoints 1 cm apart on the straight line X_from -> X_to (orientation of X_to), each
   /// solved by damped least squares from the previous one so the arm stays on one IK
   /// branch; the last one reaches X_to (within the joint limits, `final_margin_rad` from
-  /// them). Empty when a waypoint has no such solution.
+  /// them). Empty when a waypoint has no such solution or one needs a joint to jump
+  /// (> 0.3 rad between 1 cm waypoints: the solver left the branch).
   std::vector<Vec6d> straight_line_path(const Pose& X_from, const Pose& X_to, const Vec6d& q_from,
                                         double final_margin_rad = 0.0) const;
   nlohmann::json base(const char* type) const;
