@@ -478,9 +478,7 @@ void Behaviour::approach_tick(const RobotState& rs) {
     decision_ = d;
     reach_phase_ = 0;
     // The lift pose, verified now, so LIFT never commands an unverified motion.
-    Pose X_BG_lift = d.target.X_BG;
-    X_BG_lift.translation().z() += cfg_.grasp.lift_height_m;
-    const auto lift = straight_line_path(d.target.X_BG, X_BG_lift, d.q_grasp);
+    const auto lift = straight_line_path(d.target.X_BG, lift_pose(d), d.q_grasp);
     lift_ok_ = !lift.empty();
     if (lift_ok_) q_lift_ = lift.back();
     robot_.note_verified_grasp(d.q_grasp, std::min(desc_.gripper.max_rad, d.target.opening_m + 0.01));
@@ -581,9 +579,7 @@ void Behaviour::reach_tick(const RobotState& rs) {
     if (t_ - gripper_still_since_ < 0.2) return;
     if (rs.gripper_opening_m > cfg_.box.width_m + cfg_.grasp.grip_tol_m) return;  // still closing (timeout catches a stall)
     if (lift_ok_) {
-      Pose X_BG_lift = d.target.X_BG;
-      X_BG_lift.translation().z() += cfg_.grasp.lift_height_m;
-      approach_path_ = straight_line_path(d.target.X_BG, X_BG_lift, rs.q_arm);
+      approach_path_ = straight_line_path(d.target.X_BG, lift_pose(d), rs.q_arm);
       if (approach_path_.empty()) approach_path_ = {q_lift_};
       q_lift_ = approach_path_.back();
       approach_index_ = 0;
@@ -608,6 +604,12 @@ void Behaviour::reach_tick(const RobotState& rs) {
 namespace {
 constexpr double kMaxWaypointJumpRad = 0.3;
 }  // namespace
+
+Pose Behaviour::lift_pose(const control::GraspDecision& d) const {
+  Pose X_BG_lift = d.target.X_BG;
+  X_BG_lift.translation().z() += cfg_.grasp.lift_height_m;
+  return X_BG_lift;
+}
 
 std::vector<Vec6d> Behaviour::straight_line_path(const Pose& X_from, const Pose& X_to, const Vec6d& q_from,
                                                  double final_margin_rad) const {

@@ -177,12 +177,8 @@ int main(int argc, char** argv) {
     control_client::VisionLinkOptions o;
     o.client.server = net::parse_endpoint(server, "--server");
     if (!token_file.empty()) o.auth_token = io::load_token_file(token_file);
-    if (!tls.client_enabled() && (!tls.certificate.empty() || !tls.private_key.empty() || !tls.server_name.empty()))
-      throw std::runtime_error("--tls-cert / --tls-key / --tls-server-name need --tls-ca (TLS is off without it)");
-    if (tls.client_enabled()) {
-      o.client.tls = net::make_client_tls_context(tls);
-      o.client.tls_server_name = tls.server_name;
-    }
+    o.client.tls = net::client_tls_context_from_flags(tls);
+    o.client.tls_server_name = tls.server_name;
     o.watchdog = std::chrono::milliseconds(watchdog_ms);
     auto last_print = std::chrono::steady_clock::time_point{};
     control_client::VisionLink link(

@@ -51,10 +51,8 @@ int run_client(const Common& c, v1::Role role, const std::string& name,
   net::ClientOptions o;
   o.server = net::parse_endpoint(c.server, "--server");
   o.max_connect_attempts = c.connect_attempts;
-  if (c.tls.client_enabled()) {
-    o.tls = net::make_client_tls_context(c.tls);
-    o.tls_server_name = c.tls.server_name;
-  }
+  o.tls = net::client_tls_context_from_flags(c.tls);
+  o.tls_server_name = c.tls.server_name;
   int rc = 0;
   bool handshake_done = false;
   std::unique_ptr<net::ReconnectingClient> client;
@@ -186,9 +184,7 @@ int main(int argc, char** argv) {
   try {
     log::setup_logging("inspect", c.log_level);
     if (!token_file.empty()) c.auth_token = io::load_token_file(token_file);
-    if (!c.tls.client_enabled() && (!c.tls.certificate.empty() || !c.tls.private_key.empty()) && !play->parsed())
-      throw std::runtime_error("--tls-cert / --tls-key need --tls-ca (TLS is off without it)");
-    if (play_tls.server_enabled()) po.server.tls = net::make_server_tls_context(play_tls);
+    po.server.tls = net::server_tls_context_from_flags(play_tls);
     if (echo->parsed()) {
       google::protobuf::util::JsonPrintOptions jo;
       jo.preserve_proto_field_names = true;

@@ -97,6 +97,20 @@ std::shared_ptr<ssl::context> make_client_tls_context(const TlsFiles& f) {
   return ctx;
 }
 
+std::shared_ptr<ssl::context> server_tls_context_from_flags(const TlsFiles& f) {
+  if (f.server_enabled()) return make_server_tls_context(f);
+  if (!f.ca.empty() || !f.private_key.empty() || f.require_client_certificate)
+    throw std::runtime_error("--tls-client-ca / --tls-key / --tls-require-client-cert need --tls-cert (the server certificate)");
+  return nullptr;
+}
+
+std::shared_ptr<ssl::context> client_tls_context_from_flags(const TlsFiles& f) {
+  if (f.client_enabled()) return make_client_tls_context(f);
+  if (!f.certificate.empty() || !f.private_key.empty() || !f.server_name.empty())
+    throw std::runtime_error("--tls-cert / --tls-key / --tls-server-name need --tls-ca (TLS is off without it)");
+  return nullptr;
+}
+
 std::string describe_tls_error(const boost::system::error_code& ec, SSL* ssl) {
   std::string text = ec.message();
   if (ssl != nullptr) {

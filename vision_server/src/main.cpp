@@ -88,9 +88,7 @@ int main(int argc, char** argv) {
     if (o.show && !std::getenv("DISPLAY") && !std::getenv("WAYLAND_DISPLAY") && !std::getenv("QT_QPA_PLATFORM"))
       throw std::runtime_error("--show needs a display: DISPLAY is not set");
     if (!token_file.empty()) o.server.session.required_token = io::load_token_file(token_file);
-    if (!tls.server_enabled() && (!tls.ca.empty() || !tls.private_key.empty()))
-      throw std::runtime_error("--tls-client-ca / --tls-key need --tls-cert (the server certificate)");
-    if (tls.server_enabled()) o.server.tls = net::make_server_tls_context(tls);
+    o.server.tls = net::server_tls_context_from_flags(tls);
     const bool loopback = o.server.bind_address == "127.0.0.1" || o.server.bind_address == "::1";
     if (!loopback && o.server.session.required_token.empty() && !tls.require_client_certificate)
       log::warn("listening on {} without --auth-token-file or --tls-require-client-cert: anyone on the network can "

@@ -123,6 +123,7 @@ class Behaviour {
   /// branch; the last one reaches X_to (within the joint limits, `final_margin_rad` from
   /// them). Empty when a waypoint has no such solution or one needs a joint to jump
   /// (> 0.3 rad between 1 cm waypoints: the solver left the branch).
+  Pose lift_pose(const control::GraspDecision& d) const;  ///< the grasp lifted by grasp.lift_height_m
   std::vector<Vec6d> straight_line_path(const Pose& X_from, const Pose& X_to, const Vec6d& q_from,
                                         double final_margin_rad = 0.0) const;
   nlohmann::json base(const char* type) const;

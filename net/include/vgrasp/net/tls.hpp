@@ -48,6 +48,13 @@ std::shared_ptr<ssl::context> make_server_tls_context(const TlsFiles& files);
 /// client certificate. Throws std::runtime_error like make_server_tls_context.
 std::shared_ptr<ssl::context> make_client_tls_context(const TlsFiles& files);
 
+/// From the command-line flags: the server context when --tls-cert is given, null (plain
+/// TCP) when no TLS flag is; throws std::runtime_error when a flag is given without the
+/// one that turns TLS on, or for a bad file.
+std::shared_ptr<ssl::context> server_tls_context_from_flags(const TlsFiles& files);
+/// The same for a client: TLS when --tls-ca is given.
+std::shared_ptr<ssl::context> client_tls_context_from_flags(const TlsFiles& files);
+
 /// How one session uses TLS: no context = plain TCP.
 struct TlsSide {
   std::shared_ptr<ssl::context> context;
