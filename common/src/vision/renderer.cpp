@@ -7,6 +7,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "vgrasp/vision/marker_types.hpp"
@@ -50,10 +51,15 @@ void prepare_rays(const CameraIntrinsics& cam, RenderWorkspace& ws) {
   if (!err.empty()) throw std::invalid_argument("render: invalid camera: " + err);
   const int gw = cam.width + 1, gh = cam.height + 1;
   ws.rays.resize(static_cast<size_t>(gw) * gh);
+  ws.ray_x.resize(ws.rays.size());
+  ws.ray_y.resize(ws.rays.size());
   for (int j = 0; j < gh; ++j)
-    for (int i = 0; i < gw; ++i) ws.rays[static_cast<size_t>(j) * gw + i] = undistort_pixel(cam, Vec2(i - 0.5, j - 0.5));
-  ws.ids.resize(ws.rays.size());
-  ws.colours.resize(ws.rays.size());
+    for (int i = 0; i < gw; ++i) {
+      const size_t g = static_cast<size_t>(j) * gw + i;
+      ws.rays[g] = undistort_pixel(cam, Vec2(i - 0.5, j - 0.5));
+      ws.ray_x[g] = static_cast<float>(ws.rays[g].x());
+      ws.ray_y[g] = static_cast<float>(ws.rays[g].y());
+    }
   ws.cam = cam;
   ws.ready = true;
 }
@@ -76,28 +82,58 @@ inline Hit shade(const Quad& q, double a, double b) {
   return {q.id * 65536, q.bright};
 }
 
-inline Hit trace(const Quad* const* active, int n_active, const Vec2& ray, const cv::Vec3f& bg) {
-  const Vec3 r(ray.x(), ray.y(), 1.0);
-  double best_t = 1e30;
-  const Quad* best = nullptr;
-  double best_a = 0, best_b = 0;
-  for (int k = 0; k < n_active; ++k) {
-    const Quad& q = *active[k];
-    const double den = q.n.dot(r);
-    if (std::abs(den) < 1e-15) continue;
-    const double t = q.n_p0 / den;
-    if (t <= 1e-6 || t >= best_t) continue;
-    const double a = t * q.ea_s.dot(r) - q.ca;
-    if (a < 0 || a > 1) continue;
-    const double b = t * q.eb_s.dot(r) - q.cb;
-    if (b < 0 || b > 1) continue;
-    best_t = t;
-    best = &q;
-    best_a = a;
-    best_b = b;
+// A quad's ray test in single precision, laid out for SIMD: a ray r = (x, y, 1) meets the
+// plane at t = np0 / (n · r), at coordinates a = t (ea_s · r) - ca, b = t (eb_s · r) - cb.
+// Single precision is ample: t is a depth (relative error ~1e-7, i.e. < 1 µm at 2.5 m;
+// coplanar layers such as the marker on its face are 0.1 mm apart), a and b place a hit
+// to ~1e-5 px.
+struct QuadF {
+  float nx, ny, nz, np0, ax, ay, az, ca, bx, by, bz, cb;
+};
+
+QuadF to_float(const Quad& q) {
+  auto f = [](double v) { return static_cast<float>(v); };
+  return {f(q.n.x()),    f(q.n.y()),    f(q.n.z()),    f(q.n_p0), f(q.ea_s.x()), f(q.ea_s.y()),
+          f(q.ea_s.z()), f(q.ca),       f(q.eb_s.x()), f(q.eb_s.y()), f(q.eb_s.z()), f(q.cb)};
+}
+
+// Nearest hit of quad k along n rays (x[i], y[i]) against the best so far (t, q, a, b).
+// Branch-free; 4 rays per SIMD step, then the rest one by one with the same arithmetic.
+void nearest_hits(const QuadF& q, int k, const float* x, const float* y, int n, float* best_t, int* best_q,
+                  float* best_a, float* best_b) {
+  int i = 0;
+#if CV_SIMD128
+  const cv::v_float32x4 nx = cv::v_setall_f32(q.nx), ny = cv::v_setall_f32(q.ny), nz = cv::v_setall_f32(q.nz),
+                        np0 = cv::v_setall_f32(q.np0), ax = cv::v_setall_f32(q.ax), ay = cv::v_setall_f32(q.ay),
+                        az = cv::v_setall_f32(q.az), ca = cv::v_setall_f32(q.ca), bx = cv::v_setall_f32(q.bx),
+                        by = cv::v_setall_f32(q.by), bz = cv::v_setall_f32(q.bz), cb = cv::v_setall_f32(q.cb);
+  const cv::v_float32x4 zero = cv::v_setzero_f32(), one = cv::v_setall_f32(1.0f), tmin = cv::v_setall_f32(1e-6f);
+  const cv::v_int32x4 kk = cv::v_setall_s32(k);
+  for (; i + 4 <= n; i += 4) {
+    const cv::v_float32x4 rx = cv::v_load(x + i), ry = cv::v_load(y + i);
+    const cv::v_float32x4 t = np0 / (nx * rx + ny * ry + nz);
+    const cv::v_float32x4 a = t * (ax * rx + ay * ry + az) - ca;
+    const cv::v_float32x4 b = t * (bx * rx + by * ry + bz) - cb;
+    const cv::v_float32x4 bt = cv::v_load(best_t + i);
+    const cv::v_float32x4 hit = (t > tmin) & (t < bt) & (a >= zero) & (a <= one) & (b >= zero) & (b <= one);
+    cv::v_store(best_t + i, cv::v_select(hit, t, bt));
+    cv::v_store(best_a + i, cv::v_select(hit, a, cv::v_load(best_a + i)));
+    cv::v_store(best_b + i, cv::v_select(hit, b, cv::v_load(best_b + i)));
+    cv::v_store(best_q + i, cv::v_select(cv::v_reinterpret_as_s32(hit), kk, cv::v_load(best_q + i)));
   }
-  if (!best) return {-1, bg};
-  return shade(*best, best_a, best_b);
+#endif
+  for (; i < n; ++i) {
+    const float rx = x[i], ry = y[i];
+    const float t = q.np0 / (q.nx * rx + q.ny * ry + q.nz);  // ±inf or NaN when parallel: no hit below
+    const float a = t * (q.ax * rx + q.ay * ry + q.az) - q.ca;
+    const float b = t * (q.bx * rx + q.by * ry + q.bz) - q.cb;
+    if (t > 1e-6f && t < best_t[i] && a >= 0.0f && a <= 1.0f && b >= 0.0f && b <= 1.0f) {
+      best_t[i] = t;
+      best_q[i] = k;
+      best_a[i] = a;
+      best_b[i] = b;
+    }
+  }
 }
 
 void compute_bbox(const CameraIntrinsics& cam, Quad& q) {
@@ -172,7 +208,7 @@ Quad make_quad(const SceneQuad& s, const Pose& X_CS, const Vec3& light_S, int id
   return q;
 }
 
-cv::Mat render_quads(const CameraIntrinsics& cam, std::vector<Quad>& quads, const cv::Vec3f& bg,
+cv::Mat render_quads(const CameraIntrinsics& cam, std::vector<Quad>& quads, const cv::Vec3f& bg_bgr,
                      const RenderOptions& opt, RenderWorkspace& ws) {
   if (opt.supersample < 1 || opt.supersample > 16)
     throw std::invalid_argument("render: supersample must be 1..16, got " + std::to_string(opt.supersample));
@@ -182,48 +218,45 @@ cv::Mat render_quads(const CameraIntrinsics& cam, std::vector<Quad>& quads, cons
                                 std::to_string(opt.exposure_gain));
   prepare_rays(cam, ws);
   const int W = cam.width, H = cam.height, gw = W + 1;
+  // Exposure and white balance scale every colour (before blur and noise, which are linear).
+  const cv::Vec3f gain(static_cast<float>(opt.exposure_gain * opt.white_balance_bgr.x()),
+                       static_cast<float>(opt.exposure_gain * opt.white_balance_bgr.y()),
+                       static_cast<float>(opt.exposure_gain * opt.white_balance_bgr.z()));
+  for (auto& q : quads) {
+    q.bright = q.bright.mul(gain);
+    q.dark = q.dark.mul(gain);
+  }
+  const cv::Vec3f bg = bg_bgr.mul(gain);
   for (auto& q : quads) compute_bbox(cam, q);
 
   // Pass 1 (quad-major within each grid row, like a rasteriser): nearest hit per
   // pixel-corner ray within each quad's bbox. Rows are independent (parallel, and the
   // result does not depend on the split).
   const size_t ng = ws.rays.size();
-  ws.best_t.assign(ng, 1e30);
-  ws.best_q.assign(ng, -1);
-  ws.best_ab.resize(ng);
+  std::vector<QuadF> qf(quads.size());
+  for (size_t k = 0; k < quads.size(); ++k) qf[k] = to_float(quads[k]);
+  ws.best_t.resize(ng);
+  ws.best_q.resize(ng);
+  ws.best_a.resize(ng);
+  ws.best_b.resize(ng);
   cv::parallel_for_(cv::Range(0, H + 1), [&](const cv::Range& rows) {
-    for (int j = rows.start; j < rows.end; ++j)
+    for (int j = rows.start; j < rows.end; ++j) {
+      const size_t row = static_cast<size_t>(j) * gw;
+      std::fill_n(&ws.best_t[row], gw, 1e30f);
+      std::fill_n(&ws.best_q[row], gw, -1);
       for (size_t k = 0; k < quads.size(); ++k) {
         const Quad& q = quads[k];
-        if (j < q.v0 || j > q.v1) continue;
-        for (int i = q.u0; i <= q.u1; ++i) {
-          const size_t g = static_cast<size_t>(j) * gw + i;
-          const Vec2& ry = ws.rays[g];
-          const Vec3 r(ry.x(), ry.y(), 1.0);
-          const double den = q.n.dot(r);
-          if (std::abs(den) < 1e-15) continue;
-          const double t = q.n_p0 / den;
-          if (t <= 1e-6 || t >= ws.best_t[g]) continue;
-          const double a = t * q.ea_s.dot(r) - q.ca;
-          if (a < 0 || a > 1) continue;
-          const double b = t * q.eb_s.dot(r) - q.cb;
-          if (b < 0 || b > 1) continue;
-          ws.best_t[g] = t;
-          ws.best_q[g] = static_cast<int>(k);
-          ws.best_ab[g] = {a, b};
-        }
+        if (j < q.v0 || j > q.v1 || q.u1 < q.u0) continue;
+        const size_t g = static_cast<size_t>(j) * gw + q.u0;
+        nearest_hits(qf[k], static_cast<int>(k), &ws.ray_x[g], &ws.ray_y[g], q.u1 - q.u0 + 1, &ws.best_t[g],
+                     &ws.best_q[g], &ws.best_a[g], &ws.best_b[g]);
       }
-  });
-  // Pass 2: surface id and colour of each corner ray, from the winner's (a, b).
-  cv::parallel_for_(cv::Range(0, static_cast<int>(ng)), [&](const cv::Range& r) {
-    for (int gi = r.start; gi < r.end; ++gi) {
-      const size_t g = static_cast<size_t>(gi);
-      const int k = ws.best_q[g];
-      const Hit h = k >= 0 ? shade(quads[static_cast<size_t>(k)], ws.best_ab[g].x(), ws.best_ab[g].y()) : Hit{-1, bg};
-      ws.ids[g] = h.id;
-      ws.colours[g] = h.colour;
     }
   });
+  // Untextured quads have one id and colour: looked up, not shaded, per corner ray.
+  std::vector<Hit> plain(quads.size(), Hit{-2, bg});
+  for (size_t k = 0; k < quads.size(); ++k)
+    if (!quads[k].texture && !(quads[k].checker_a > 0 && quads[k].checker_b > 0)) plain[k] = shade(quads[k], 0.0, 0.0);
   ws.accum.create(H, W, CV_32FC3);
   // N² samples on a rank-1 lattice: every sample has a distinct x and a distinct y offset,
   // so even axis-aligned edges are quantised to 1/N² of a pixel (not 1/N).
@@ -231,37 +264,76 @@ cv::Mat render_quads(const CameraIntrinsics& cam, std::vector<Quad>& quads, cons
   const double inv_ns = 1.0 / ns;
   int lattice = std::max(1, static_cast<int>(std::lround(0.618034 * ns)));
   while (std::gcd(lattice, ns) != 1) ++lattice;
+  std::vector<float> lattice_x(static_cast<size_t>(ns)), lattice_y(static_cast<size_t>(ns));
+  for (int k = 0; k < ns; ++k) {
+    lattice_x[static_cast<size_t>(k)] = static_cast<float>((k + 0.5) * inv_ns);
+    lattice_y[static_cast<size_t>(k)] = static_cast<float>((((k * lattice) % ns) + 0.5) * inv_ns);
+  }
+  // Pass 2, row by row: the surface id and colour of each corner ray from the winner's
+  // (a, b); a pixel whose four corners see one surface (or texel) takes its colour, the
+  // others are sampled.
   cv::parallel_for_(cv::Range(0, H), [&](const cv::Range& rows) {
-    std::vector<const Quad*> active;
+    std::vector<int> active;
     active.reserve(quads.size());
+    std::vector<float> sx(static_cast<size_t>(ns)), sy(sx), st(sx), sa(sx), sb(sx);
+    std::vector<int> sq(static_cast<size_t>(ns));
+    std::vector<int> ids_top(static_cast<size_t>(gw)), ids_bottom(ids_top);
+    std::vector<cv::Vec3f> colours_top(static_cast<size_t>(gw)), colours_bottom(colours_top);
+    auto corner_row = [&](int j, std::vector<int>& ids, std::vector<cv::Vec3f>& colours) {
+      for (int i = 0; i < gw; ++i) {
+        const size_t g = static_cast<size_t>(j) * gw + i;
+        const int k = ws.best_q[g];
+        const Hit h = k < 0                                  ? Hit{-1, bg}
+                      : plain[static_cast<size_t>(k)].id != -2 ? plain[static_cast<size_t>(k)]
+                                                               : shade(quads[static_cast<size_t>(k)], ws.best_a[g], ws.best_b[g]);
+        ids[static_cast<size_t>(i)] = h.id;
+        colours[static_cast<size_t>(i)] = h.colour;
+      }
+    };
+    corner_row(rows.start, ids_top, colours_top);
     for (int y = rows.start; y < rows.end; ++y) {
+      corner_row(y + 1, ids_bottom, colours_bottom);
       auto* out = ws.accum.ptr<cv::Vec3f>(y);
       for (int x = 0; x < W; ++x) {
         const size_t g00 = static_cast<size_t>(y) * gw + x, g10 = g00 + 1, g01 = g00 + gw, g11 = g01 + 1;
-        const int id = ws.ids[g00];
-        if (ws.ids[g10] == id && ws.ids[g01] == id && ws.ids[g11] == id) {
-          out[x] = ws.colours[g00];
+        const size_t xi = static_cast<size_t>(x);
+        const int id = ids_top[xi];
+        if (ids_top[xi + 1] == id && ids_bottom[xi] == id && ids_bottom[xi + 1] == id) {
+          out[x] = colours_top[xi];
           continue;
         }
         // Edge pixel: area sampling, rays interpolated bilinearly across the pixel.
         active.clear();
-        for (const auto& q : quads)
-          if (x >= q.u0 - 1 && x <= q.u1 + 1 && y >= q.v0 - 1 && y <= q.v1 + 1) active.push_back(&q);
-        const Vec2 &r00 = ws.rays[g00], &r10 = ws.rays[g10], &r01 = ws.rays[g01], &r11 = ws.rays[g11];
+        for (size_t k = 0; k < quads.size(); ++k) {
+          const Quad& q = quads[k];
+          if (q.u1 >= q.u0 && x >= q.u0 - 1 && x <= q.u1 + 1 && y >= q.v0 - 1 && y <= q.v1 + 1)
+            active.push_back(static_cast<int>(k));
+        }
+        const float x00 = ws.ray_x[g00], y00 = ws.ray_y[g00], x10 = ws.ray_x[g10], y10 = ws.ray_y[g10];
+        const float x01 = ws.ray_x[g01], y01 = ws.ray_y[g01], x11 = ws.ray_x[g11], y11 = ws.ray_y[g11];
+        for (int k = 0; k < ns; ++k) {
+          const float fx = lattice_x[static_cast<size_t>(k)], fy = lattice_y[static_cast<size_t>(k)];
+          const float lx = x00 + (x01 - x00) * fy, ly = y00 + (y01 - y00) * fy;
+          const float rx = x10 + (x11 - x10) * fy, ry = y10 + (y11 - y10) * fy;
+          sx[static_cast<size_t>(k)] = lx + (rx - lx) * fx;
+          sy[static_cast<size_t>(k)] = ly + (ry - ly) * fx;
+        }
+        std::fill(st.begin(), st.end(), 1e30f);
+        std::fill(sq.begin(), sq.end(), -1);
+        for (const int k : active)
+          nearest_hits(qf[static_cast<size_t>(k)], k, sx.data(), sy.data(), ns, st.data(), sq.data(), sa.data(), sb.data());
         cv::Vec3f sum(0, 0, 0);
         for (int k = 0; k < ns; ++k) {
-          const double fx = (k + 0.5) * inv_ns, fy = (((k * lattice) % ns) + 0.5) * inv_ns;
-          const Vec2 left = r00 + (r01 - r00) * fy, right = r10 + (r11 - r10) * fy;
-          sum += trace(active.data(), static_cast<int>(active.size()), left + (right - left) * fx, bg).colour;
+          const int qk = sq[static_cast<size_t>(k)];
+          sum += qk >= 0 ? shade(quads[static_cast<size_t>(qk)], sa[static_cast<size_t>(k)], sb[static_cast<size_t>(k)]).colour : bg;
         }
         out[x] = sum * static_cast<float>(inv_ns);
       }
+      ids_top.swap(ids_bottom);
+      colours_top.swap(colours_bottom);
     }
   });
 
-  const cv::Scalar gains(opt.exposure_gain * opt.white_balance_bgr.x(), opt.exposure_gain * opt.white_balance_bgr.y(),
-                         opt.exposure_gain * opt.white_balance_bgr.z());
-  cv::multiply(ws.accum, gains, ws.accum);
   if (opt.blur_sigma_px > 0) cv::GaussianBlur(ws.accum, ws.accum, cv::Size(0, 0), opt.blur_sigma_px);
   if (opt.noise_sigma > 0 && opt.fast_noise) {
     // One N(0, 1) field per workspace, read at a seeded offset and scaled.
@@ -309,7 +381,7 @@ RenderResult render_marker_scene(const CameraIntrinsics& cam, const MarkerScene&
   const Vec3 white{225, 225, 222};
   std::vector<SceneQuad> sq;
   sq.reserve(32);
-  // Marker (at z = 0 exactly, as the GT corners) and the box (front face 1 µm behind it).
+  // Marker (at z = 0 exactly, as the GT corners) and the box (front face 0.1 mm behind it).
   if (!scene.texture.empty()) {
     if (!(scene.texture_side_m >= s))
       throw std::invalid_argument("render_marker_scene: texture_side_m must be >= marker_side_m, got " +
@@ -321,7 +393,7 @@ RenderResult render_marker_scene(const CameraIntrinsics& cam, const MarkerScene&
   } else {
     sq.push_back(box_face(Vec3(-s / 2, s / 2, 0), Vec3(s, 0, 0), Vec3(0, -s, 0), scene.marker_bgr));
   }
-  const double x0 = -bw / 2, x1 = bw / 2, y0 = -bh / 2, y1 = bh / 2, zf = -1e-6, zb = -bd;
+  const double x0 = -bw / 2, x1 = bw / 2, y0 = -bh / 2, y1 = bh / 2, zf = -1e-4, zb = -bd;
   sq.push_back(box_face(Vec3(x0, y0, zf), Vec3(bw, 0, 0), Vec3(0, bh, 0), white));              // front
   sq.push_back(box_face(Vec3(x0, y1, zf), Vec3(bw, 0, 0), Vec3(0, 0, zb - zf), white * 0.97));  // top
   sq.push_back(box_face(Vec3(x0, y0, zf), Vec3(0, bh, 0), Vec3(0, 0, zb - zf), white * 0.95));  // left
@@ -409,7 +481,7 @@ ChessboardRender render_chessboard(const CameraIntrinsics& cam, const Chessboard
   board.shaded = false;
   quads.push_back(board);
   SceneQuad margin;
-  margin.p0 = Vec3(-sq - m, -sq - m, 1e-6);
+  margin.p0 = Vec3(-sq - m, -sq - m, 1e-4);  // 0.1 mm behind the board
   margin.ea = Vec3(nc * sq + 2 * m, 0, 0);
   margin.eb = Vec3(0, nr * sq + 2 * m, 0);
   margin.bgr = Vec3(235, 235, 235);

@@ -7,7 +7,8 @@
 // optional clutter (non-red objects, and red objects smaller than the target) placed
 // behind the box's face plane so it never occludes the marker; optional extra quads
 // (occluders) given in O. Rendering is exact ray casting per pixel through the inverse
-// Brown model (rays precomputed once per camera at the pixel-corner grid); pixels whose
+// Brown model (rays precomputed once per camera at the pixel-corner grid; the ray–quad
+// tests in single precision, 4 rays per SIMD step, ~1e-5 px); pixels whose
 // four corners see different surfaces/texels get N² samples on a rank-1 lattice (rays
 // bilinearly interpolated, < 1e-4 px error; edge quantisation 1/N² px), i.e. area-weighted anti-aliasing. Then exposure and
 // white-balance gains, optional Gaussian blur (sigma px), additive Gaussian noise (sigma
@@ -104,10 +105,10 @@ struct ChessboardRender {
 struct RenderWorkspace {
   CameraIntrinsics cam;              ///< camera the ray grid was built for
   std::vector<Vec2> rays;            ///< (w+1)×(h+1) normalised rays at pixel corners
-  std::vector<int> ids, best_q;
-  std::vector<double> best_t;
-  std::vector<Vec2> best_ab;         ///< the nearest quad's (a, b) per corner ray
-  std::vector<cv::Vec3f> colours;
+  std::vector<float> ray_x, ray_y;   ///< the same rays, single precision, one array per coordinate (SIMD)
+  std::vector<int> best_q;           ///< the nearest quad per corner ray (-1: background)
+  std::vector<float> best_t;
+  std::vector<float> best_a, best_b; ///< the nearest quad's (a, b) per corner ray
   cv::Mat accum, noise, noise_field;
   bool ready = false;
 };
