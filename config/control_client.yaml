@@ -13,12 +13,18 @@ search:                      # target lost / not yet seen: sweep the neck
   pan_speed_deg_s: 30
   tilt_deg: 0
   timeout_s: 30              # searching longer -> LOST
+  survey: true               # at the first sighting sweep the tilt range and track the nearest marker seen (ours)
+  survey_tilt_speed_deg_s: 40
 walking:
   mode: single_step          # single_step (thesis: step, stop, re-observe) | continuous (replan at step boundaries)
   generator: preview         # preview (Kajita 2003) | fourier (thesis Eqs. 3.3-3.6); for bridges that run it
   max_step_m: 0.10           # B
   min_step_m: 0.02
   min_turn_radius_m: 0.30    # |r_c| never smaller
+  max_back_step_m: 0.08      # corrective steps (ours) near the stand point when no forward arc
+  max_side_step_m: 0.08      # reaches it: straight back, or forward/back plus sideways...
+  max_fine_steps: 8          # ...at most this many...
+  fine_zone_m: 0.6           # ...and only within this of the stand point
   step_period_s: 0.5         # T
   double_support_s: 0.1      # tau
   step_height_m: 0.04
@@ -59,6 +65,8 @@ behaviour:
 safety:                      # the safety layer between behaviour and robot (second, looser check)
   joint_margin_deg: 0.0      # commanded joints stay this far inside their limits
   max_step_length_m: 0.35    # longer steps are refused
+  max_back_step_m: 0.15      # longer back steps are refused
+  max_side_step_m: 0.15      # longer side steps are refused
   min_turn_radius_m: 0.15    # tighter arcs are refused
   pose_freshness_s: 0.4      # no steps while the object pose is older than this
   max_position_sigma_m: 0.10 # ... or more uncertain (1 sigma of the marker position)

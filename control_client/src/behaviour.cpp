@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <fmt/format.h>
 
@@ -105,14 +106,17 @@ void Behaviour::command_steps(const std::vector<StepCommand>& steps, const std::
   last_step_t_ = t_;
   if (!steps.empty()) trace_.steps.push_back(steps[0]);
   steps_commanded_ += 1;  // steps beyond the first are a continuation and replaced at the boundary
-  log::info("behaviour: command {} step(s): length {:.3f} m, r_c {:.3f} m ({})", steps.size(),
-            steps.empty() ? 0.0 : steps[0].length_m, steps.empty() ? 0.0 : steps[0].turn_radius_m, why);
+  log::info("behaviour: command {} step(s): length {:.3f} m, r_c {:.3f} m, sideways {:.3f} m ({})", steps.size(),
+            steps.empty() ? 0.0 : steps[0].length_m, steps.empty() ? 0.0 : steps[0].turn_radius_m,
+            steps.empty() ? 0.0 : steps[0].lateral_m, why);
   if (log_) {
     json j = base("command");
     j["command"] = "steps";
     json a = json::array();
     for (const auto& s : steps)
-      a.push_back({{"length_m", s.length_m}, {"turn_radius_m", std::isfinite(s.turn_radius_m) ? json(s.turn_radius_m) : json("inf")}});
+      a.push_back({{"length_m", s.length_m},
+                   {"turn_radius_m", std::isfinite(s.turn_radius_m) ? json(s.turn_radius_m) : json("inf")},
+                   {"lateral_m", s.lateral_m}});
     j["steps"] = a;
     j["why"] = why;
     log_->write(j);
@@ -123,6 +127,27 @@ void Behaviour::on_observation(const Observation& obs) {
   const RobotState rs = robot_.read();
   const Pose X_BO = control::object_in_pelvis(desc_, rs.q_neck[0], rs.q_neck[1], obs.X_CO);
   const Pose X_WO = rs.X_WB * X_BO;
+  if (state_ == BehaviourState::kWaitTarget && cfg_.search.survey && survey_leg_ < 3) {
+    // Surveying: every sighting is a candidate; the nearest (largest in the image) wins.
+    const double range = obs.X_CO.translation().norm();
+    if (survey_observations_++ == 0 || range < survey_best_range_m_) {
+      survey_best_range_m_ = range;
+      survey_best_X_WO_ = X_WO;
+      survey_best_t_ = obs.t_s;
+      survey_best_q_neck_ = rs.q_neck;
+    }
+    if (survey_leg_ == 0) {
+      survey_leg_ = 1;
+      survey_since_ = t_;
+      log::info("behaviour: first sighting at {:.2f} m: survey the tilt range before committing", range);
+    }
+    return;
+  }
+  // Turning back to the nearest sighting: only what is seen from (nearly) there counts —
+  // the neck angles, not a world pose, because the neck moved between capture and arrival.
+  if (state_ == BehaviourState::kWaitTarget && survey_leg_ == 3 &&
+      (rs.q_neck - survey_best_q_neck_).cwiseAbs().maxCoeff() > control::deg2rad(3.0))
+    return;
   // Jump gate: the box does not move by itself; a marker far from the estimate is another
   // red object (or a wrong pose) unless nothing else has been seen for jump_reset_s.
   if (X_WO_ && (X_WO.translation() - X_WO_->translation()).norm() > cfg_.behaviour.jump_gate_m &&
@@ -158,6 +183,10 @@ void Behaviour::tick(double t_s) {
 
   switch (state_) {
     case BehaviourState::kWaitTarget:
+      if (survey_leg_ >= 1 && survey_leg_ <= 3) {
+        survey_tick(rs, dt);
+        if (survey_leg_ < 4 || !fresh) break;
+      }
       if (fresh) {
         set_state(BehaviourState::kTrack, "marker observed");
         break;
@@ -298,6 +327,44 @@ void Behaviour::search_tick(const RobotState& rs, double dt) {
   }
 }
 
+void Behaviour::survey_tick(const RobotState& rs, double dt) {
+  const auto& tilt = desc_.neck.joints[1];
+  if (survey_leg_ <= 2) {
+    const double goal = survey_leg_ == 1 ? tilt.min_rad : tilt.max_rad;
+    const double v = std::min(cfg_.search.survey_tilt_speed_rad_s, tilt.max_velocity_rad_s);
+    const double q = rs.q_neck[1] + std::clamp(goal - rs.q_neck[1], -v * dt, v * dt);
+    robot_.command_neck(Vec2(rs.q_neck[0], q), Vec2(0.0, std::copysign(v, goal - rs.q_neck[1])));
+    if (std::abs(rs.q_neck[1] - goal) < 1e-3) ++survey_leg_;
+    if (survey_leg_ == 3) {
+      // Turn back to where the nearest candidate was seen; the first sighting from there
+      // becomes the target.
+      X_WO_.reset();
+      survey_since_ = t_;
+      log::info("behaviour: survey done: {} sightings, nearest at {:.2f} m; turn to it", survey_observations_,
+                survey_best_range_m_);
+      if (log_) {
+        json j = base("survey");
+        j["sightings"] = survey_observations_;
+        j["nearest_m"] = survey_best_range_m_;
+        j["X_WO"] = pose_json(survey_best_X_WO_);
+        log_->write(j);
+      }
+    }
+    return;
+  }
+  // Leg 3: back to the neck angles of the nearest sighting until seen again (then TRACK),
+  // at most jump_reset_s.
+  robot_.command_neck(survey_best_q_neck_, Vec2::Zero());
+  if (obs_count_ > 0 && t_ - last_obs_t_ <= cfg_.behaviour.freshness_s) {
+    survey_leg_ = 4;
+  } else if (t_ - survey_since_ > cfg_.behaviour.jump_reset_s) {
+    log::warn("behaviour: the surveyed marker was not seen again within {:.1f} s; take the next sighting",
+              cfg_.behaviour.jump_reset_s);
+    X_WO_.reset();
+    survey_leg_ = 4;
+  }
+}
+
 Pose Behaviour::face_pose(const Pose& X_BO) const {
   Pose X_BF = X_BO;
   X_BF.translation() = X_BO * cfg_.p_OF_face;
@@ -335,6 +402,7 @@ Behaviour::StepPlan Behaviour::plan_step(const Pose& X_BO) const {
   if (aim.x() < cfg_.walk.min_step_m) aim = plan.p_goal;
   if (aim.x() < cfg_.walk.min_step_m) {
     plan.behind = true;
+    if (dist <= cfg_.walk.fine_zone_m) plan.fine = fine_step(X_BF, plan.p_goal, psi);
     return plan;
   }
   double r = control::turn_radius_through(aim);
@@ -348,13 +416,39 @@ Behaviour::StepPlan Behaviour::plan_step(const Pose& X_BO) const {
     const double kappa = -1.0 / r, psi_end = kappa * length;
     p_end = Vec2(std::sin(psi_end) / kappa, (1.0 - std::cos(psi_end)) / kappa);
   }
+  if (!clear_of_table(X_BF, p_end)) plan.blocked = true;
+  // Walked past it: the box is no longer ahead of the body (no forward arc gets there).
+  if (p_box.x() < 0.5 * cfg_.grasp.stand_x_m) plan.blocked = true;
+  if (plan.blocked && dist <= cfg_.walk.fine_zone_m) plan.fine = fine_step(X_BF, plan.p_goal, psi);
+  return plan;
+}
+
+bool Behaviour::clear_of_table(const Pose& X_BF, const Vec2& p_end) const {
   const Vec2 n_face = X_BF.linear().col(2).head<2>().normalized();  // out of the face, towards the robot
   const Vec2 rel = Vec2(p_end - X_BF.translation().head<2>());      // from the face (the table's front edge)
   const double in_front = rel.dot(n_face), beside = std::abs(rel.dot(Vec2(-n_face.y(), n_face.x())));
-  if (in_front < cfg_.walk.min_face_distance_m && beside < cfg_.walk.table_half_width_m) plan.blocked = true;
-  // Walked past it: the box is no longer ahead of the body (it cannot step back or sideways).
-  if (p_box.x() < 0.5 * cfg_.grasp.stand_x_m) plan.blocked = true;
-  return plan;
+  return !(in_front < cfg_.walk.min_face_distance_m && beside < cfg_.walk.table_half_width_m);
+}
+
+std::optional<StepCommand> Behaviour::fine_step(const Pose& X_BF, const Vec2& p_goal, double psi) const {
+  // One straight (or gently turning) step forward or back, then sideways, towards the
+  // stand point; the longest forward part whose end keeps the body off the table.
+  const auto& w = cfg_.walk;
+  for (double L = std::clamp(p_goal.x(), -w.max_back_step_m, w.max_step_m); L >= -w.max_back_step_m - 1e-9; L -= 0.02) {
+    StepCommand s;
+    s.length_m = std::abs(L) < 1e-9 ? 0.0 : L;
+    if (L >= w.min_step_m) {  // turn towards the approach heading while stepping forward
+      const double turn = std::clamp(psi, -L / w.min_turn_radius_m, L / w.min_turn_radius_m);
+      if (std::abs(turn) > 1e-3) s.turn_radius_m = -L / turn;
+    }
+    const Pose X_end = control::step_displacement(s);
+    const Vec3 rem = X_end.inverse() * Vec3(p_goal.x(), p_goal.y(), 0.0);
+    s.lateral_m = std::clamp(rem.y(), -w.max_side_step_m, w.max_side_step_m);
+    if (std::abs(s.lateral_m) < w.min_step_m) s.lateral_m = 0.0;
+    if (std::abs(s.length_m) < w.min_step_m && s.lateral_m == 0.0) continue;  // nothing worth a step
+    if (clear_of_table(X_BF, control::step_displacement(s).translation().head<2>())) return s;
+  }
+  return std::nullopt;
 }
 
 control::GraspDecision Behaviour::decide(const Pose& X_BO, const Vec6d& q_seed) const {
@@ -496,6 +590,15 @@ void Behaviour::approach_tick(const RobotState& rs) {
               fmt::format("standing in front of the object at the stand point, but no grasp: {}", d.reason));
     return;
   }
+  if ((plan.blocked || plan.behind) && plan.fine && fine_steps_ < cfg_.walk.max_fine_steps) {
+    ++fine_steps_;
+    command_steps({*plan.fine}, fmt::format("corrective step {} of at most {} towards stand point ({:.3f}, {:.3f}) m "
+                                            "(no forward arc: it is {}): {}", fine_steps_, cfg_.walk.max_fine_steps,
+                                            plan.p_goal.x(), plan.p_goal.y(),
+                                            plan.behind ? "beside or behind the body" : "too near the table", d.reason));
+    boundary_planned_ = true;
+    return;
+  }
   if (plan.blocked) {
     set_state(BehaviourState::kUnreachable,
               fmt::format("the next step would bring the body within {:.2f} m of the box's face (the table) or the box "
@@ -504,8 +607,9 @@ void Behaviour::approach_tick(const RobotState& rs) {
   }
   if (plan.behind) {
     set_state(BehaviourState::kUnreachable,
-              fmt::format("stand point ({:.3f}, {:.3f}) m is not ahead (no backward/side steps); no grasp: {}",
-                          plan.p_goal.x(), plan.p_goal.y(), d.reason));
+              fmt::format("stand point ({:.3f}, {:.3f}) m is not ahead and no corrective step is left or possible "
+                          "({} of {} taken); no grasp: {}", plan.p_goal.x(), plan.p_goal.y(), fine_steps_,
+                          cfg_.walk.max_fine_steps, d.reason));
     return;
   }
   if (steps_commanded_ >= cfg_.walk.max_steps) {

@@ -122,6 +122,10 @@ void ClientConfig::validate(const std::string& source) const {
   if (const std::string e = safety.validate(); !e.empty()) fail(source, "safety." + e.substr(0, e.find(':')), e.substr(e.find(':') + 2));
   need(safety.max_step_length_m >= walk.max_step_m, "safety.max_step_length_m", safety.max_step_length_m,
        "a number >= walking.max_step_m (the safety layer would refuse every full step)");
+  need(safety.max_back_step_m >= walk.max_back_step_m, "safety.max_back_step_m", safety.max_back_step_m,
+       "a number >= walking.max_back_step_m (the safety layer would refuse the behaviour's back steps)");
+  need(safety.max_side_step_m >= walk.max_side_step_m, "safety.max_side_step_m", safety.max_side_step_m,
+       "a number >= walking.max_side_step_m (the safety layer would refuse the behaviour's side steps)");
   need(gaze.lambda_per_s > 0, "gaze.lambda_per_s", gaze.lambda_per_s, "a number > 0");
   need(gaze.default_depth_m > 0, "gaze.default_depth_m", gaze.default_depth_m, "a number > 0");
   need(walk.max_step_m > 0 && walk.max_step_m <= 0.3, "walking.max_step_m", walk.max_step_m, "a number in (0, 0.3]");
@@ -171,6 +175,8 @@ ClientConfig parse_client_config(const std::string& yaml_text, const std::string
       {"pan_speed_deg_s", [&](N n, K k) { c.search.pan_speed_rad_s = control::deg2rad(p.positive(n, k)); }},
       {"tilt_deg", [&](N n, K k) { deg(n, k, c.search.tilt_rad); }},
       {"timeout_s", [&](N n, K k) { c.search.timeout_s = p.positive(n, k); }},
+      {"survey", [&](N n, K k) { c.search.survey = p.boolean(n, k); }},
+      {"survey_tilt_speed_deg_s", [&](N n, K k) { c.search.survey_tilt_speed_rad_s = control::deg2rad(p.positive(n, k)); }},
   };
   Readers walking{
       {"mode", [&](N n, K k) { c.walk.mode = p.choice(n, k, {"single_step", "continuous"}) == std::string("single_step") ? WalkMode::kSingleStep : WalkMode::kContinuous; }},
@@ -178,6 +184,10 @@ ClientConfig parse_client_config(const std::string& yaml_text, const std::string
       {"max_step_m", [&](N n, K k) { c.walk.max_step_m = p.positive(n, k); }},
       {"min_step_m", [&](N n, K k) { c.walk.min_step_m = p.non_negative(n, k); }},
       {"min_turn_radius_m", [&](N n, K k) { c.walk.min_turn_radius_m = p.positive(n, k); }},
+      {"max_back_step_m", [&](N n, K k) { c.walk.max_back_step_m = p.non_negative(n, k); }},
+      {"max_side_step_m", [&](N n, K k) { c.walk.max_side_step_m = p.non_negative(n, k); }},
+      {"max_fine_steps", [&](N n, K k) { c.walk.max_fine_steps = p.integer(n, k, 0); }},
+      {"fine_zone_m", [&](N n, K k) { c.walk.fine_zone_m = p.non_negative(n, k); }},
       {"step_period_s", [&](N n, K k) { c.walk.step_period_s = p.positive(n, k); }},
       {"double_support_s", [&](N n, K k) { c.walk.double_support_s = p.non_negative(n, k); }},
       {"step_height_m", [&](N n, K k) { c.walk.step_height_m = p.non_negative(n, k); }},
@@ -221,6 +231,8 @@ ClientConfig parse_client_config(const std::string& yaml_text, const std::string
   Readers safety{
       {"joint_margin_deg", [&](N n, K k) { c.safety.joint_margin_rad = control::deg2rad(p.non_negative(n, k)); }},
       {"max_step_length_m", [&](N n, K k) { c.safety.max_step_length_m = p.positive(n, k); }},
+      {"max_back_step_m", [&](N n, K k) { c.safety.max_back_step_m = p.non_negative(n, k); }},
+      {"max_side_step_m", [&](N n, K k) { c.safety.max_side_step_m = p.non_negative(n, k); }},
       {"min_turn_radius_m", [&](N n, K k) { c.safety.min_turn_radius_m = p.non_negative(n, k); }},
       {"pose_freshness_s", [&](N n, K k) { c.safety.pose_freshness_s = p.positive(n, k); }},
       {"max_position_sigma_m", [&](N n, K k) { c.safety.max_position_sigma_m = p.positive(n, k); }},

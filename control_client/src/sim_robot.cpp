@@ -1,5 +1,7 @@
 #include "vgrasp/control_client/sim_robot.hpp"
 
+#include <fmt/format.h>
+
 #include "vgrasp/proto/robot_convert.hpp"
 
 namespace vgrasp::control_client {
@@ -61,6 +63,16 @@ void SimRobot::command_gripper(double opening_m) {
 }
 
 void SimRobot::command_steps(const std::vector<StepCommand>& steps) {
+  // A robot of protocol 1.2 or older would ignore lateral_m and refuse a negative length:
+  // stop instead of sending a step it would walk differently.
+  if (auto session = client_.session(); session && session->ready() && session->peer_hello().protocol_minor() < 3)
+    for (const auto& st : steps)
+      if (st.length_m < 0 || st.lateral_m != 0) {
+        ++stats_.commands_dropped;
+        warnings_.warn("old protocol", fmt::format("robot: the robot speaks protocol 1.{}: back and side steps need 1.3; "
+                                                   "step dropped, stop walking", session->peer_hello().protocol_minor()));
+        return stop_walking();
+      }
   v1::Envelope e;
   auto* s = e.mutable_robot_command()->mutable_steps();
   for (const auto& st : steps) proto::to_proto(st, *s->add_steps());

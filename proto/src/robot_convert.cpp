@@ -34,8 +34,10 @@ std::string join(const std::ostringstream& s) {
 
 std::string validate_step(const v1::WalkStep& s) {
   std::ostringstream err;
-  if (!std::isfinite(s.length_m()) || s.length_m() < 0 || s.length_m() > 0.5)
-    err << "length_m: expected 0..0.5, got " << s.length_m() << "; ";
+  if (!std::isfinite(s.length_m()) || s.length_m() < -0.2 || s.length_m() > 0.5)
+    err << "length_m: expected -0.2..0.5, got " << s.length_m() << "; ";
+  if (!std::isfinite(s.lateral_m()) || std::abs(s.lateral_m()) > 0.2)
+    err << "lateral_m: expected -0.2..0.2, got " << s.lateral_m() << "; ";
   if (std::isnan(s.turn_radius_m()) || std::abs(s.turn_radius_m()) < 0.05)
     err << "turn_radius_m: expected |r_c| >= 0.05 or +-inf, got " << s.turn_radius_m() << "; ";
   return join(err);
@@ -194,8 +196,9 @@ control::RobotState from_proto(const v1::RobotState& s) {
 void to_proto(const control::StepCommand& s, v1::WalkStep& out) {
   out.set_length_m(s.length_m);
   out.set_turn_radius_m(s.turn_radius_m);
+  out.set_lateral_m(s.lateral_m);
 }
 
-control::StepCommand from_proto(const v1::WalkStep& s) { return {s.length_m(), s.turn_radius_m()}; }
+control::StepCommand from_proto(const v1::WalkStep& s) { return {s.length_m(), s.turn_radius_m(), s.lateral_m()}; }
 
 }  // namespace vgrasp::proto

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <random>
 
 #include "vgrasp/control_client/behaviour.hpp"
 #include "vgrasp/proto/convert.hpp"
@@ -88,6 +89,22 @@ TrialResult run_trial(const control::RobotDescription& description, const TrialS
   r.sim_time_s = world.time();
   r.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   return r;
+}
+
+WorldConfig trial_world(std::uint64_t seed, int index, double camera_fps) {
+  std::mt19937_64 rng(seed * 1000003ULL + static_cast<std::uint64_t>(index));
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  WorldConfig w;
+  w.placement.distance_m = 0.5 + 2.0 * U(rng);
+  w.placement.bearing_rad = control::deg2rad(-40.0 + 80.0 * U(rng));
+  w.placement.yaw_rad = control::deg2rad(-30.0 + 60.0 * U(rng));
+  w.noise_sigma = 1.0 + 3.0 * U(rng);
+  w.exposure_gain = 0.7 + 0.6 * U(rng);
+  w.exposure_drift = 0.1 * U(rng);
+  w.blur_sigma_px = 0.4 + 0.6 * U(rng);
+  w.camera_fps = camera_fps;
+  w.seed = seed * 7919ULL + static_cast<std::uint64_t>(index);
+  return w;
 }
 
 }  // namespace vgrasp::sim

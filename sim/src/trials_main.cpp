@@ -42,22 +42,6 @@ struct Done {
   sim::TrialResult oracle, camera;
 };
 
-sim::WorldConfig random_world(std::uint64_t seed, int index, double camera_fps) {
-  std::mt19937_64 rng(seed * 1000003ULL + static_cast<std::uint64_t>(index));
-  std::uniform_real_distribution<double> U(0.0, 1.0);
-  sim::WorldConfig w;
-  w.placement.distance_m = 0.5 + 2.0 * U(rng);
-  w.placement.bearing_rad = control::deg2rad(-40.0 + 80.0 * U(rng));
-  w.placement.yaw_rad = control::deg2rad(-30.0 + 60.0 * U(rng));
-  w.noise_sigma = 1.0 + 3.0 * U(rng);
-  w.exposure_gain = 0.7 + 0.6 * U(rng);
-  w.exposure_drift = 0.1 * U(rng);
-  w.blur_sigma_px = 0.4 + 0.6 * U(rng);
-  w.camera_fps = camera_fps;
-  w.seed = seed * 7919ULL + static_cast<std::uint64_t>(index);
-  return w;
-}
-
 double median(std::vector<double> v) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
@@ -154,7 +138,7 @@ int main(int argc, char** argv) {
     std::vector<Job> work;
     for (int i = 0; i < n; ++i)
       if (only < 0 || i == only)
-        for (auto m : modes) work.push_back({i, m, random_world(seed, i, camera_fps)});
+        for (auto m : modes) work.push_back({i, m, sim::trial_world(seed, i, camera_fps)});
     if (work.empty()) throw std::runtime_error("--only " + std::to_string(only) + ": no such placement among " + std::to_string(n));
 
     const auto description = control::suralp_description();

@@ -44,6 +44,12 @@ TEST(ClientConfig, ShippedFileLoadsAndMatchesTheDefaults) {
   EXPECT_DOUBLE_EQ(c.walk.max_step_m, d.walk.max_step_m);
   EXPECT_DOUBLE_EQ(c.box.width_m, d.box.width_m);
   EXPECT_EQ(c.behaviour.observations_per_decision, d.behaviour.observations_per_decision);
+  EXPECT_DOUBLE_EQ(c.walk.max_side_step_m, d.walk.max_side_step_m);
+  EXPECT_DOUBLE_EQ(c.walk.max_back_step_m, d.walk.max_back_step_m);
+  EXPECT_EQ(c.walk.max_fine_steps, d.walk.max_fine_steps);
+  EXPECT_EQ(c.search.survey, d.search.survey);
+  EXPECT_DOUBLE_EQ(c.search.survey_tilt_speed_rad_s, d.search.survey_tilt_speed_rad_s);
+  EXPECT_DOUBLE_EQ(c.safety.max_side_step_m, d.safety.max_side_step_m);
 }
 
 TEST(ClientConfig, ReadsValuesAndConvertsDegrees) {
@@ -82,6 +88,9 @@ TEST(ClientConfig, CrossFieldChecksNameTheKey) {
   EXPECT_THAT(error_of("walking: {min_step_m: 0.2, max_step_m: 0.1}\n"), HasSubstr("walking.min_step_m"));
   EXPECT_THAT(error_of("box: {width_m: 0.09}\n"), HasSubstr("box.width_m"));
   EXPECT_THAT(error_of("walking: {step_period_s: 0.5, double_support_s: 0.6}\n"), HasSubstr("walking.double_support_s"));
+  EXPECT_THAT(error_of("walking: {max_side_step_m: 0.12}\nsafety: {max_side_step_m: 0.1}\n"),
+              HasSubstr("safety.max_side_step_m"));
+  EXPECT_THAT(error_of("safety: {max_back_step_m: 0.3}\n"), HasSubstr("safety.max_back_step_m"));
 }
 
 TEST(ClientConfig, MissingFileNamesThePath) {

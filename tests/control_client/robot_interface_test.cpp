@@ -41,6 +41,24 @@ TEST(KinematicRobot, StepsFollowTheArcOneAfterAnother) {
   EXPECT_NEAR(std::atan2(s.X_WB.linear()(1, 0), s.X_WB.linear()(0, 0)), -0.2 / radius, 1e-9);
 }
 
+TEST(KinematicRobot, BackAndSideStepsMoveTheBodyWithoutTurningIt) {
+  KinematicRobot r(control::suralp_description());
+  r.command_steps({{0.0, INFINITY, 0.08}, {-0.06, INFINITY, 0.0}});
+  for (int i = 0; i < 20; ++i) r.step(0.01);
+  EXPECT_EQ(r.read().phase, control::SupportPhase::kRightSupport) << "a step to the left: the left foot leads";
+  for (int i = 0; i < 300; ++i) r.step(0.01);
+  const RobotState s = r.read();
+  EXPECT_EQ(s.steps_done, 2u);
+  EXPECT_NEAR(s.X_WB.translation().x(), -0.06, 1e-12);
+  EXPECT_NEAR(s.X_WB.translation().y(), 0.08, 1e-12);
+  EXPECT_NEAR(std::atan2(s.X_WB.linear()(1, 0), s.X_WB.linear()(0, 0)), 0.0, 1e-12);
+  // Sideways in the frame the arc ends in: after a quarter turn left, "left" is -x.
+  const double r_c = -0.2;
+  const Pose X = control::step_displacement({-r_c * M_PI / 2, r_c, 0.05});
+  EXPECT_NEAR(X.translation().x(), 0.2 - 0.05, 1e-12);
+  EXPECT_NEAR(X.translation().y(), 0.2, 1e-12);
+}
+
 TEST(KinematicRobot, StopWalkingFinishesTheCurrentStepAndDropsTheQueue) {
   KinematicRobot r(control::suralp_description());
   r.command_steps({{0.1, INFINITY}, {0.1, INFINITY}, {0.1, INFINITY}});

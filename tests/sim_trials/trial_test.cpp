@@ -36,5 +36,35 @@ TEST(Trial, CloseBoxesAreGraspedWithoutSweepingTheArmThroughThem) {
   }
 }
 
+// Placements 40 and 187 of `sim_trials 200` (seed 1), with the camera: the box 0.52 m
+// away, below the camera's view at the start, while a smaller red object on the wall
+// 2 m away is in view. Before the survey the robot tracked the decoy and walked into the
+// table; before the back and side steps, the stand point (beside and behind the body)
+// was out of reach of forward arcs even with perfect perception.
+TEST(Trial, ANearBoxBelowTheViewIsFoundAndReachedWithCorrectiveSteps) {
+  for (const int placement : {40, 187}) {
+    for (const auto mode : {control_client::WalkMode::kSingleStep, control_client::WalkMode::kContinuous}) {
+      TrialSpec spec;
+      spec.world = trial_world(1, placement, 10.0);
+      spec.client.walk.mode = mode;
+      const TrialResult r = run_trial(control::suralp_description(), spec);
+      EXPECT_EQ(r.outcome.kind, OutcomeKind::kGrasped)
+          << "placement " << placement << ", " << control_client::to_string(mode) << ": " << to_string(r.outcome.kind)
+          << ": " << r.outcome.detail;
+      std::printf("%s %.1f s: %s\n", to_string(r.outcome.kind), r.sim_time_s, r.outcome.detail.c_str());
+    }
+  }
+}
+
+// Without the survey the same placement ends in the table (the decoy wins): the test
+// above depends on it, not on luck.
+TEST(Trial, WithoutTheSurveyTheDecoyIsTrackedInstead) {
+  TrialSpec spec;
+  spec.world = trial_world(1, 40, 10.0);
+  spec.client.search.survey = false;
+  const TrialResult r = run_trial(control::suralp_description(), spec);
+  EXPECT_NE(r.outcome.kind, OutcomeKind::kGrasped) << r.outcome.detail;
+}
+
 }  // namespace
 }  // namespace vgrasp::sim

@@ -35,6 +35,12 @@ Pose arc_displacement(double s, double r) {
 
 }  // namespace
 
+Pose step_displacement(const StepCommand& s, double fraction) {
+  Pose X = arc_displacement(s.length_m * fraction, s.turn_radius_m);
+  X.translation() += X.linear() * Vec3(0.0, s.lateral_m * fraction, 0.0);
+  return X;
+}
+
 KinematicRobot::KinematicRobot(RobotDescription robot, KinematicRobotOptions options, const Pose& X_WB0)
     : robot_(std::move(robot)), opt_(std::move(options)) {
   if (!(opt_.step_duration_s > 0) || !(opt_.step_pause_s >= 0))
@@ -106,8 +112,10 @@ void KinematicRobot::step(double dt) {
     step_t_ += dt;
     const double u = std::min(1.0, step_t_ / opt_.step_duration_s);
     const double smooth = u * u * (3.0 - 2.0 * u);
-    state_.X_WB = X_WB_step0_ * arc_displacement(current_.length_m * smooth, current_.turn_radius_m);
-    state_.phase = u < 0.5 ? SupportPhase::kLeftSupport : SupportPhase::kRightSupport;  // right foot swings first
+    state_.X_WB = X_WB_step0_ * step_displacement(current_, smooth);
+    // The right foot swings first, but the left one leads a step to the left.
+    const bool left_first = current_.lateral_m > 0;
+    state_.phase = (u < 0.5) != left_first ? SupportPhase::kLeftSupport : SupportPhase::kRightSupport;
     if (u >= 1.0) {
       in_step_ = false;
       ++state_.steps_done;

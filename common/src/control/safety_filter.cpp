@@ -22,6 +22,8 @@ std::string fmt3(double x) {
 std::string SafetyLimits::validate() const {
   if (!(joint_margin_rad >= 0 && joint_margin_rad < 0.5)) return "joint_margin_rad: expected 0..0.5";
   if (!(max_step_length_m > 0 && max_step_length_m <= 1.0)) return "max_step_length_m: expected (0, 1]";
+  if (!(max_back_step_m >= 0 && max_back_step_m <= 0.2)) return "max_back_step_m: expected [0, 0.2]";
+  if (!(max_side_step_m >= 0 && max_side_step_m <= 0.2)) return "max_side_step_m: expected [0, 0.2]";
   if (!(min_turn_radius_m >= 0)) return "min_turn_radius_m: expected >= 0";
   if (!(pose_freshness_s > 0)) return "pose_freshness_s: expected > 0";
   if (!(max_position_sigma_m > 0)) return "max_position_sigma_m: expected > 0";
@@ -132,17 +134,19 @@ std::string SafetyFilter::walking_blocked_reason(double t_s) const {
 
 void SafetyFilter::command_steps(const std::vector<StepCommand>& steps) {
   for (const StepCommand& s : steps) {
-    if (!std::isfinite(s.length_m) || std::isnan(s.turn_radius_m)) {
+    if (!std::isfinite(s.length_m) || std::isnan(s.turn_radius_m) || !std::isfinite(s.lateral_m)) {
       ++counters_.rejected_non_finite;
       ++counters_.steps_refused;
       event("non_finite", "step command with a non-finite value dropped");
       return stop("non_finite", "invalid step");
     }
-    if (s.length_m < 0 || s.length_m > lim_.max_step_length_m || std::abs(s.turn_radius_m) < lim_.min_turn_radius_m) {
+    if (s.length_m < -lim_.max_back_step_m || s.length_m > lim_.max_step_length_m ||
+        std::abs(s.lateral_m) > lim_.max_side_step_m || std::abs(s.turn_radius_m) < lim_.min_turn_radius_m) {
       ++counters_.steps_refused;
-      event("step_refused", "step of " + fmt3(s.length_m) + " m on radius " + fmt3(s.turn_radius_m) +
-                                " m is outside the limits (length 0.." + fmt3(lim_.max_step_length_m) +
-                                " m, |radius| >= " + fmt3(lim_.min_turn_radius_m) + " m)");
+      event("step_refused", "step of " + fmt3(s.length_m) + " m on radius " + fmt3(s.turn_radius_m) + " m, " +
+                                fmt3(s.lateral_m) + " m sideways is outside the limits (length -" +
+                                fmt3(lim_.max_back_step_m) + ".." + fmt3(lim_.max_step_length_m) + " m, sideways up to " +
+                                fmt3(lim_.max_side_step_m) + " m, |radius| >= " + fmt3(lim_.min_turn_radius_m) + " m)");
       return stop("step_refused", "step outside the limits");
     }
   }

@@ -2,6 +2,7 @@
 // in every field of every command are dropped, limits are enforced, steps are
 // refused and walking stops on a stale, uncertain or jumping object pose, and
 // the gripper closes only at a verified grasp.
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -117,13 +118,23 @@ TEST_F(Safety, StepsNeedAFreshCertainConsistentPose) {
   safety.command_steps({{0.08, kInf}});
   run(2.0);
   EXPECT_EQ(robot.read().steps_done, done + 1);
-  // Out-of-limit steps.
+  // Out-of-limit steps (checked before the pose: each names the limit).
   see_object(robot.read().t_s);
+  kinds.clear();
   safety.command_steps({{0.8, kInf}});
   safety.command_steps({{0.05, 0.01}});
-  safety.command_steps({{-0.05, kInf}});
+  safety.command_steps({{-0.2, kInf}});         // back beyond max_back_step_m
+  safety.command_steps({{0.0, kInf, 0.3}});     // sideways beyond max_side_step_m
+  safety.command_steps({{0.0, kInf, kNaN}});
+  EXPECT_EQ(std::count(kinds.begin(), kinds.end(), "step_refused"), 4);
+  EXPECT_EQ(std::count(kinds.begin(), kinds.end(), "non_finite"), 1);
   run(2.0);
   EXPECT_EQ(robot.read().steps_done, done + 1);
+  // Within the limits, back and side steps run.
+  for (int i = 0; i < 3; ++i) see_object(robot.read().t_s);  // consistent again after the jump back
+  safety.command_steps({{-0.05, kInf, 0.05}});
+  run(2.0);
+  EXPECT_EQ(robot.read().steps_done, done + 2);
 }
 
 TEST_F(Safety, StalePoseStopsAQueueTheCurrentStepFinishes) {

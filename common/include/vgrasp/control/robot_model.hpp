@@ -7,7 +7,10 @@
 //  - command_*(): targets for the neck (positions + velocities), right arm (positions),
 //    gripper (opening), and walking (a queue of body steps along circular arcs).
 // Walking: a StepCommand is one body step of `length_m` along an arc of radius
-// `turn_radius_m` (positive turns right, Eq. 3.8; +inf straight), executed by the robot's
+// `turn_radius_m` (positive turns right, Eq. 3.8; +inf straight; a negative length walks
+// the arc backwards), then `lateral_m` sideways (+ left) in the frame the arc ends in —
+// the thesis walks forward arcs only; back and side steps are ours, for the last
+// centimetres in front of the table. Executed by the robot's
 // walking generator (two swings from standing in the sequential mode, one stride in the
 // continuous mode). command_steps() replaces the steps that have not started; the step in
 // progress always finishes. stop_walking() drops the queue (the current step finishes).
@@ -30,9 +33,13 @@
 namespace vgrasp::control {
 
 struct StepCommand {
-  double length_m = 0.0;                                             ///< body travel along the arc (>= 0)
+  double length_m = 0.0;                                             ///< body travel along the arc (< 0: backwards)
   double turn_radius_m = std::numeric_limits<double>::infinity();    ///< r_c; > 0 right, < 0 left, inf straight
+  double lateral_m = 0.0;                                            ///< then sideways, + left (m)
 };
+
+/// The body's displacement of one step, in the frame the step starts in (W of the step).
+Pose step_displacement(const StepCommand& s, double fraction = 1.0);
 
 struct RobotState {
   double t_s = 0.0;                     ///< robot clock

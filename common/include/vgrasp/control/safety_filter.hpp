@@ -11,8 +11,8 @@
 //    behaviour declared verified (note_verified_grasp), and below that only
 //    with the arm within `grasp_arm_tolerance_rad` of that grasp's joints —
 //    otherwise the gripper holds.
-//  * Walking: steps longer than max_step_length_m or tighter than
-//    min_turn_radius_m are refused; steps are refused and walking is stopped
+//  * Walking: steps longer than max_step_length_m (backwards: max_back_step_m),
+//    more than max_side_step_m sideways or tighter than min_turn_radius_m are refused; steps are refused and walking is stopped
 //    (the step in progress finishes — the robot's own rule) while the last
 //    object observation is older than pose_freshness_s, its position
 //    uncertainty exceeds max_position_sigma_m, or the object jumped in the
@@ -34,6 +34,8 @@ namespace vgrasp::control {
 struct SafetyLimits {
   double joint_margin_rad = 0.0;
   double max_step_length_m = 0.35;
+  double max_back_step_m = 0.15;
+  double max_side_step_m = 0.15;
   double min_turn_radius_m = 0.15;
   double pose_freshness_s = 0.4;
   double max_position_sigma_m = 0.10;

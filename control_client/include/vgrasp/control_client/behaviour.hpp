@@ -104,6 +104,8 @@ class Behaviour {
     bool behind = false;
     bool blocked = false;   ///< the step would end too near the face plane (the table)
     StepCommand step;
+    /// Behind or blocked within walk.fine_zone_m: the corrective back/side step to take.
+    std::optional<StepCommand> fine;
     Vec2 p_goal = Vec2::Zero();
     double heading_error_rad = 0.0;
   };
@@ -114,6 +116,11 @@ class Behaviour {
   void approach_tick(const RobotState& rs);
   void reach_tick(const RobotState& rs);
   StepPlan plan_step(const Pose& X_BO) const;
+  /// A corrective step towards p_goal (B) that ends clear of the table, if any.
+  std::optional<StepCommand> fine_step(const Pose& X_BF, const Vec2& p_goal, double psi) const;
+  /// Whether a body position p_end (B) keeps walk.min_face_distance_m off the face plane
+  /// of the face X_BF within the table's half width.
+  bool clear_of_table(const Pose& X_BF, const Vec2& p_end) const;
   Pose face_pose(const Pose& X_BO) const;
   /// decide_grasp plus the table: the arm clear of the table top on the whole approach.
   control::GraspDecision decide(const Pose& X_BO, const Vec6d& q_seed) const;
@@ -149,6 +156,7 @@ class Behaviour {
   std::uint64_t steps_done_seen_ = 0;
   std::vector<Pose> averaging_;       ///< X_BO of observations while settled (reserved)
   int steps_commanded_ = 0;
+  int fine_steps_ = 0;                ///< corrective back/side steps taken
   double last_step_t_ = 0.0;          ///< when the last step was commanded (or APPROACH began)
   bool boundary_planned_ = false;
   bool stop_requested_ = false;
@@ -162,6 +170,16 @@ class Behaviour {
   bool lift_ok_ = false;
   bool closed_commanded_ = false;
   double gripper_prev_ = 0.0, gripper_still_since_ = 0.0;
+
+  // Survey at the first sighting (search.survey): 0 not started, 1-2 the two tilt legs,
+  // 3 turning back to the nearest candidate, 4 done.
+  int survey_leg_ = 0;
+  double survey_since_ = 0.0;
+  int survey_observations_ = 0;
+  double survey_best_range_m_ = 0.0, survey_best_t_ = 0.0;
+  Pose survey_best_X_WO_ = Pose::Identity();
+  Vec2 survey_best_q_neck_ = Vec2::Zero();  ///< where the neck was for the nearest sighting
+  void survey_tick(const RobotState& rs, double dt);
 
   // Search.
   double search_dir_ = 1.0;

@@ -25,6 +25,12 @@ struct SearchConfig {
   double pan_speed_rad_s = control::deg2rad(30.0);
   double tilt_rad = control::deg2rad(0.0);
   double timeout_s = 30.0;                            ///< searching longer -> outcome LOST
+  /// Survey (ours): at the first sighting, sweep the tilt over its whole range before
+  /// committing, and track the marker seen nearest (the largest in the image: the thesis's
+  /// largest-contour rule over the sweep, not one frame), so a smaller red object in view
+  /// does not win over the target just below or above the view.
+  bool survey = true;
+  double survey_tilt_speed_rad_s = control::deg2rad(40.0);
 };
 
 struct WalkConfig {
@@ -33,6 +39,14 @@ struct WalkConfig {
   double max_step_m = 0.10;            ///< B: longest body step
   double min_step_m = 0.02;            ///< shorter remaining moves are not walked
   double min_turn_radius_m = 0.30;     ///< |r_c| is never smaller (thesis: fixed minimum)
+  /// Corrective steps (ours; the thesis walks forward arcs only): within fine_zone_m of the
+  /// stand point, when no forward arc gets there (it is beside or behind the body, or the
+  /// arc would end too near the table), one straight step back (<= max_back_step_m) or
+  /// forward plus a side step (<= max_side_step_m); at most max_fine_steps of them.
+  double max_back_step_m = 0.08;
+  double max_side_step_m = 0.08;
+  int max_fine_steps = 8;
+  double fine_zone_m = 0.6;
   double step_period_s = 0.5;          ///< T of one swing
   double double_support_s = 0.1;       ///< tau
   double step_height_m = 0.04;

@@ -15,7 +15,8 @@
 namespace vgrasp::proto {
 
 inline constexpr std::uint32_t kProtocolMajor = 1;
-inline constexpr std::uint32_t kProtocolMinor = 2;  // 1: robot and simulator messages (20–25); 2: modelling (40–41)
+inline constexpr std::uint32_t kProtocolMinor = 3;  // 1: robot and simulator messages (20–25); 2: modelling (40–41);
+                                                    // 3: back and side steps (WalkStep.lateral_m, length_m < 0)
 inline constexpr std::size_t kDefaultMaxMessageBytes = 8u << 20;  // 8 MiB
 inline constexpr std::size_t kMaxVarintBytes = 10;
 

@@ -40,6 +40,11 @@ struct TrialResult {
 /// time limit). Throws std::invalid_argument for invalid configurations.
 TrialResult run_trial(const control::RobotDescription& description, const TrialSpec& spec);
 
+/// Placement `index` of the trials with `seed` (sim_trials): distance 0.5–2.5 m, bearing
+/// ±40°, yaw ±30°, noise, exposure (and its drift) and blur drawn from one generator per
+/// placement, so any placement can be replayed on its own.
+WorldConfig trial_world(std::uint64_t seed, int index, double camera_fps);
+
 /// Wilson score interval for k successes out of n at 95 %.
 std::pair<double, double> wilson_interval(std::uint64_t k, std::uint64_t n);
 
