@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include <fmt/format.h>
 
@@ -172,6 +173,7 @@ void Behaviour::tick(double t_s) {
   const double dt = t_prev_ < 0 ? 1.0 / cfg_.behaviour.tick_hz : std::max(1e-6, t_s - t_prev_);
   t_prev_ = t_ = t_s;
   const RobotState rs = robot_.read();
+  q_arm_now_ = rs.q_arm;
   const bool fresh = obs_count_ > 0 && t_ - last_obs_t_ <= cfg_.behaviour.freshness_s;
 
   if (rs.standing_still) {
@@ -416,11 +418,44 @@ Behaviour::StepPlan Behaviour::plan_step(const Pose& X_BO) const {
     const double kappa = -1.0 / r, psi_end = kappa * length;
     p_end = Vec2(std::sin(psi_end) / kappa, (1.0 - std::cos(psi_end)) / kappa);
   }
-  if (!clear_of_table(X_BF, p_end)) plan.blocked = true;
+  if (!clear_of_table(X_BF, p_end) || !arm_clear_while_stepping(X_BF, plan.step)) plan.blocked = true;
   // Walked past it: the box is no longer ahead of the body (no forward arc gets there).
   if (p_box.x() < 0.5 * cfg_.grasp.stand_x_m) plan.blocked = true;
   if (plan.blocked && dist <= cfg_.walk.fine_zone_m) plan.fine = fine_step(X_BF, plan.p_goal, psi);
   return plan;
+}
+
+bool Behaviour::arm_clear_while_stepping(const Pose& X_BF, const StepCommand& step) const {
+  // The arm as it is now, carried by the body through the step — including the sway of
+  // the walking generator's CoM over the support feet — must stay
+  // off the table top (the box's bottom face, behind the marked face within the table's
+  // half width). Found by the trials: the resting forearm hit the table's front edge while
+  // the body turned beside it.
+  // Only near the box: the arm reaches < 0.6 m from the pelvis, and farther away the
+  // estimated face normal is too uncertain to place the table by (a demo run refused a
+  // step 0.8 m away on a normal 27° off).
+  const Pose X_end = control::step_displacement(step);
+  if ((X_BF.translation().head<2>() - X_end.translation().head<2>()).norm() > 0.7 &&
+      X_BF.translation().head<2>().norm() > 0.7)
+    return true;
+  control::ChainFrames f;
+  control::chain_frames(desc_.right_arm, q_arm_now_, f);
+  const Pose X_OB = X_BF.inverse();
+  const double y_top = -0.5 * cfg_.box.height_m, c = cfg_.grasp.table_clearance_m;
+  // Sampled at four points along the step and up to 0.7 A to either side of each (a
+  // narrower model of the sway, the CoM over the left foot at a third of the step and the
+  // right at two thirds, missed a contact in the trials).
+  const double sway = 0.7 * cfg_.walk.foot_lateral_m;
+  for (const double u : {0.25, 0.5, 0.75, 1.0})
+    for (const double side : {-sway, 0.0, sway}) {
+      Pose X = control::step_displacement(step, u);
+      X.translation() += X.linear() * Vec3(0.0, side, 0.0);
+      for (int i = 1; i <= f.n; ++i) {
+        const Vec3 p_O = X_OB * (X * f.X_Bi[i].translation());
+        if (p_O.z() < c && p_O.y() < y_top + c && std::abs(p_O.x()) < cfg_.walk.table_half_width_m) return false;
+      }
+    }
+  return true;
 }
 
 bool Behaviour::clear_of_table(const Pose& X_BF, const Vec2& p_end) const {
@@ -446,7 +481,9 @@ std::optional<StepCommand> Behaviour::fine_step(const Pose& X_BF, const Vec2& p_
     s.lateral_m = std::clamp(rem.y(), -w.max_side_step_m, w.max_side_step_m);
     if (std::abs(s.lateral_m) < w.min_step_m) s.lateral_m = 0.0;
     if (std::abs(s.length_m) < w.min_step_m && s.lateral_m == 0.0) continue;  // nothing worth a step
-    if (clear_of_table(X_BF, control::step_displacement(s).translation().head<2>())) return s;
+    if (clear_of_table(X_BF, control::step_displacement(s).translation().head<2>()) &&
+        arm_clear_while_stepping(X_BF, s))
+      return s;
   }
   return std::nullopt;
 }

@@ -43,6 +43,8 @@ int main(int argc, char** argv) {
   app.add_option("--head-oscillation-deg", head_osc_deg, "head roll amplitude while stepping (pitch half of it)")
       ->capture_default_str();
   app.add_option("--head-oscillation-hz", world.head_oscillation_hz, "head oscillation frequency")->capture_default_str();
+  app.add_flag("!--arc-gait", world.lipm_gait,
+               "move the pelvis along each step's arc on a smooth profile instead of the LIPM walking generator's CoM");
   app.add_flag("--no-clutter", no_clutter, "no objects on the table and wall");
   app.add_flag("--no-red-clutter", no_red_clutter, "no small red objects");
   app.add_option("--time-limit", world.time_limit_s, "simulator seconds before the outcome is TIMEOUT")->capture_default_str();

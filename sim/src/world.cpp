@@ -95,6 +95,15 @@ World::World(control::RobotDescription description, WorldConfig config)
                control::KinematicRobotOptions o;
                o.step_duration_s = 2.0 * config_.step_period_s;
                o.step_pause_s = config_.double_support_s;
+               o.lipm_gait = config_.lipm_gait;
+               o.walking.com_height_m = description_.com_height_m;
+               o.walking.gravity_m_s2 = description_.gravity_m_s2;
+               o.walking.step_period_s = config_.step_period_s;
+               o.walking.double_support_s = config_.double_support_s;
+               o.walking.start_time_s = 0.5;
+               o.walking.stop_time_s = 0.5;
+               o.walking.standing_before_s = 1.0;  // the transient's anticipation (trimmed where at rest)
+               o.walking.standing_after_s = 1.0;
                o.contact_opening_m = [this](const control::RobotState& rs) { return contact_opening(rs); };
                return o;
              }(),

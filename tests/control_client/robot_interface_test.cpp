@@ -2,6 +2,7 @@
 #include "vgrasp/control_client/robot_interface.hpp"
 
 #include <cmath>
+#include <cstdio>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -57,6 +58,46 @@ TEST(KinematicRobot, BackAndSideStepsMoveTheBodyWithoutTurningIt) {
   const Pose X = control::step_displacement({-r_c * M_PI / 2, r_c, 0.05});
   EXPECT_NEAR(X.translation().x(), 0.2 - 0.05, 1e-12);
   EXPECT_NEAR(X.translation().y(), 0.2, 1e-12);
+}
+
+TEST(KinematicRobot, WithTheLipmGaitThePelvisSurgesAndSwaysBetweenTheFeet) {
+  KinematicRobotOptions o;
+  o.lipm_gait = true;
+  o.walking.com_height_m = 0.70;
+  o.walking.step_period_s = 0.5;
+  o.walking.double_support_s = 0.1;
+  o.walking.foot_lateral_m = 0.10;
+  o.walking.start_time_s = o.walking.stop_time_s = 0.5;  // as the simulator's World
+  o.walking.standing_before_s = o.walking.standing_after_s = 1.0;
+  KinematicRobot r(control::suralp_description(), o);
+  r.command_steps({{0.1, INFINITY}});
+  double max_left = 0, max_right = 0, t_left = -1, t_right = -1;
+  bool left_support_seen = false;
+  while (r.read().steps_done == 0 && r.read().t_s < 20.0) {
+    r.step(0.01);
+    const double y = r.read().X_WB.translation().y();
+    if (y > max_left) max_left = y, t_left = r.read().t_s;
+    if (-y > max_right) max_right = -y, t_right = r.read().t_s;
+    left_support_seen |= r.read().phase == control::SupportPhase::kLeftSupport;
+  }
+  ASSERT_EQ(r.read().steps_done, 1u) << "the step ends";
+  std::printf("LIPM step of 0.1 m: %.2f s, sway %.3f m left, %.3f m right\n", r.read().t_s, max_left, max_right);
+  // The CoM moves over the left foot first (the right one swings first), then the right.
+  EXPECT_GT(max_left, 0.01);
+  EXPECT_GT(max_right, 0.01);
+  EXPECT_LT(max_left, 0.10);  // never beyond the foot
+  EXPECT_LT(t_left, t_right);
+  EXPECT_TRUE(left_support_seen);
+  // And comes to rest exactly one step ahead, facing forward.
+  EXPECT_NEAR(r.read().X_WB.translation().x(), 0.1, 1e-9);
+  EXPECT_NEAR(r.read().X_WB.translation().y(), 0.0, 1e-9);
+  // Without it, no sway.
+  KinematicRobot arc(control::suralp_description());
+  arc.command_steps({{0.1, INFINITY}});
+  for (int i = 0; i < 150; ++i) {
+    arc.step(0.01);
+    EXPECT_EQ(arc.read().X_WB.translation().y(), 0.0);
+  }
 }
 
 TEST(KinematicRobot, StopWalkingFinishesTheCurrentStepAndDropsTheQueue) {

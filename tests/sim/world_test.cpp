@@ -159,7 +159,7 @@ TEST(World, WalkingIntoTheTableIsACollision) {
   World w(control::suralp_description(), config_at(0.6));
   std::vector<control::StepCommand> steps(8, control::StepCommand{0.1});
   w.robot().command_steps(steps);
-  run(w, 12.0);
+  run(w, 40.0);  // eight steps of the walking generator, each from standing to standing
   ASSERT_TRUE(w.outcome());
   EXPECT_EQ(w.outcome()->kind, OutcomeKind::kCollision);
   EXPECT_NE(w.outcome()->detail.find("table"), std::string::npos) << w.outcome()->detail;

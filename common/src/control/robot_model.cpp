@@ -41,8 +41,43 @@ Pose step_displacement(const StepCommand& s, double fraction) {
   return X;
 }
 
+void KinematicRobot::plan_gait(const StepCommand& s) {
+  WalkingParams P = opt_.walking;
+  P.step_length_m = std::abs(s.length_m);
+  FourierWalkingGenerator generator;
+  generator.reset(make_footstep_plan(P, 2));
+  gait_sl_.clear();
+  gait_phase_.clear();
+  WalkingReference ref;
+  while (generator.next(ref)) {
+    gait_sl_.push_back(ref.p_W_com.head<2>());
+    gait_phase_.push_back(ref.phase);
+  }
+  if (gait_sl_.size() < 2) throw std::logic_error("KinematicRobot: empty walking plan");
+  // Trim the standing ends (CoM within 0.1 mm of its first / last position).
+  const Vec2 c0 = gait_sl_.front(), c1 = gait_sl_.back();
+  std::size_t a = 0, b = gait_sl_.size() - 1;
+  while (a + 1 < b && (gait_sl_[a + 1] - c0).norm() < 1e-4) ++a;
+  while (b > a + 1 && (gait_sl_[b - 1] - c1).norm() < 1e-4) --b;
+  gait_sl_ = std::vector<Vec2>(gait_sl_.begin() + static_cast<std::ptrdiff_t>(a), gait_sl_.begin() + static_cast<std::ptrdiff_t>(b) + 1);
+  gait_phase_ = std::vector<SupportPhase>(gait_phase_.begin() + static_cast<std::ptrdiff_t>(a),
+                                          gait_phase_.begin() + static_cast<std::ptrdiff_t>(b) + 1);
+  // From rest at (0, 0) to rest at exactly (|length|, 0): remove the transient's residue.
+  const Vec2 start = gait_sl_.front(), end = gait_sl_.back();
+  const double n = static_cast<double>(gait_sl_.size() - 1);
+  for (std::size_t k = 0; k < gait_sl_.size(); ++k) {
+    const double f = static_cast<double>(k) / n;
+    gait_sl_[k] -= start + (end - start - Vec2(P.step_length_m, 0.0)) * f;
+  }
+}
+
+double KinematicRobot::step_duration() const {
+  return opt_.lipm_gait ? static_cast<double>(gait_sl_.size() - 1) * opt_.walking.dt_s : opt_.step_duration_s;
+}
+
 KinematicRobot::KinematicRobot(RobotDescription robot, KinematicRobotOptions options, const Pose& X_WB0)
     : robot_(std::move(robot)), opt_(std::move(options)) {
+  if (opt_.lipm_gait) opt_.walking.validate();
   if (!(opt_.step_duration_s > 0) || !(opt_.step_pause_s >= 0))
     throw std::invalid_argument("KinematicRobot: step_duration_s must be > 0 and step_pause_s >= 0, got " +
                                 std::to_string(opt_.step_duration_s) + " and " + std::to_string(opt_.step_pause_s));
@@ -106,16 +141,29 @@ void KinematicRobot::step(double dt) {
       in_step_ = true;
       step_t_ = 0.0;
       X_WB_step0_ = state_.X_WB;
+      if (opt_.lipm_gait) plan_gait(current_);
     }
   }
   if (in_step_) {
     step_t_ += dt;
-    const double u = std::min(1.0, step_t_ / opt_.step_duration_s);
+    const double u = std::min(1.0, step_t_ / step_duration());
     const double smooth = u * u * (3.0 - 2.0 * u);
-    state_.X_WB = X_WB_step0_ * step_displacement(current_, smooth);
-    // The right foot swings first, but the left one leads a step to the left.
-    const bool left_first = current_.lateral_m > 0;
-    state_.phase = (u < 0.5) != left_first ? SupportPhase::kLeftSupport : SupportPhase::kRightSupport;
+    if (opt_.lipm_gait) {
+      // The generator's CoM at this time (linear between ticks), along the arc and across it.
+      const double x = u * static_cast<double>(gait_sl_.size() - 1);
+      const std::size_t k = std::min(gait_sl_.size() - 2, static_cast<std::size_t>(x));
+      const double f = x - static_cast<double>(k);
+      const Vec2 sl = gait_sl_[k] + (gait_sl_[k + 1] - gait_sl_[k]) * f;
+      const double sign = current_.length_m < 0 ? -1.0 : 1.0;
+      state_.X_WB = X_WB_step0_ * step_displacement({sign * sl.x(), current_.turn_radius_m, 0.0});
+      state_.X_WB.translation() += state_.X_WB.linear() * Vec3(0.0, sl.y() + current_.lateral_m * smooth, 0.0);
+      state_.phase = gait_phase_[k];
+    } else {
+      state_.X_WB = X_WB_step0_ * step_displacement(current_, smooth);
+      // The right foot swings first, but the left one leads a step to the left.
+      const bool left_first = current_.lateral_m > 0;
+      state_.phase = (u < 0.5) != left_first ? SupportPhase::kLeftSupport : SupportPhase::kRightSupport;
+    }
     if (u >= 1.0) {
       in_step_ = false;
       ++state_.steps_done;

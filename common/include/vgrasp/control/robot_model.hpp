@@ -77,6 +77,16 @@ struct KinematicRobotOptions {
   /// Smallest opening the fingers reach when closing on an object: set by tests/simulations
   /// to the box width when the gripper is at the box (contact); 0 = free closing.
   std::function<double(const RobotState&)> contact_opening_m;
+  /// The pelvis during a step: false = a smooth profile along the arc (step_duration_s);
+  /// true = the legs follow the walking references: the CoM of the thesis's Fourier
+  /// walking generator (LIPM, Eqs. 3.3-3.6, with the exact start and stop transient) for
+  /// two swings of the step's length from standing to standing, mapped onto the step's
+  /// arc — the forward surge and the sway between the feet — lasting as long as the plan
+  /// (its standing ends trimmed where the CoM is still within 0.1 mm of rest). A back step
+  /// runs the same plan backwards along the body's x; a side step's sideways part follows
+  /// a smooth profile over the plan's time (ours).
+  bool lipm_gait = false;
+  WalkingParams walking;  ///< the generator's parameters (step_length_m is each step's)
 };
 
 /// An in-process kinematic robot: the pelvis follows the commanded steps along their arcs
@@ -97,7 +107,7 @@ class KinematicRobot final : public RobotInterface {
   /// Advances the model by dt > 0 seconds (throws std::invalid_argument otherwise).
   void step(double dt);
   /// Progress of the step in progress, 0..1, or a negative value while not stepping.
-  double step_progress() const { return in_step_ ? std::min(1.0, step_t_ / opt_.step_duration_s) : -1.0; }
+  double step_progress() const { return in_step_ ? std::min(1.0, step_t_ / step_duration()) : -1.0; }
   /// The step in progress (meaningful while step_progress() >= 0).
   const StepCommand& current_step() const { return current_; }
   /// Tests: freeze the arm (it ignores commands), to check the behaviour's verification.
@@ -117,6 +127,11 @@ class KinematicRobot final : public RobotInterface {
   double step_t_ = 0.0, pause_left_ = 0.0;
   Pose X_WB_step0_ = Pose::Identity();
   bool arm_stuck_ = false;
+  // lipm_gait: the step's CoM in path coordinates (s along, l to the left) per generator tick.
+  std::vector<Vec2> gait_sl_;
+  std::vector<SupportPhase> gait_phase_;
+  void plan_gait(const StepCommand& s);
+  double step_duration() const;
 };
 
 }  // namespace vgrasp::control

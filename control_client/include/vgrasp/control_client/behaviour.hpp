@@ -121,6 +121,9 @@ class Behaviour {
   /// Whether a body position p_end (B) keeps walk.min_face_distance_m off the face plane
   /// of the face X_BF within the table's half width.
   bool clear_of_table(const Pose& X_BF, const Vec2& p_end) const;
+  /// Whether the arm, as it is now, stays off the table top while the body makes `step`
+  /// (sampled along it, with the gait's sideways sway), for the marked face at X_BF.
+  bool arm_clear_while_stepping(const Pose& X_BF, const StepCommand& step) const;
   Pose face_pose(const Pose& X_BO) const;
   /// decide_grasp plus the table: the arm clear of the table top on the whole approach.
   control::GraspDecision decide(const Pose& X_BO, const Vec6d& q_seed) const;
@@ -157,6 +160,7 @@ class Behaviour {
   std::vector<Pose> averaging_;       ///< X_BO of observations while settled (reserved)
   int steps_commanded_ = 0;
   int fine_steps_ = 0;                ///< corrective back/side steps taken
+  Vec6d q_arm_now_ = Vec6d::Zero();   ///< the arm at the last tick (for the step checks)
   double last_step_t_ = 0.0;          ///< when the last step was commanded (or APPROACH began)
   bool boundary_planned_ = false;
   bool stop_requested_ = false;

@@ -73,6 +73,9 @@ struct WorldConfig {
   double pelvis_height_m = 0.67; ///< pelvis above the floor while walking
   // Walking (the robot model): one body step = two swings of step_period_s, then a pause.
   double step_period_s = 0.5, double_support_s = 0.1;
+  /// The pelvis follows the CoM of the Fourier walking generator (LIPM; forward surge and
+  /// lateral sway, start and stop from standing) instead of a smooth arc profile.
+  bool lipm_gait = true;
   // Head oscillation while a step is in progress (the thesis's reason to stop after each
   // step): roll and pitch of the head, amplitude and frequency.
   double head_oscillation_rad = 0.0, head_oscillation_hz = 2.0;
