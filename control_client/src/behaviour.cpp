@@ -134,7 +134,6 @@ void Behaviour::on_observation(const Observation& obs) {
     if (survey_observations_++ == 0 || range < survey_best_range_m_) {
       survey_best_range_m_ = range;
       survey_best_X_WO_ = X_WO;
-      survey_best_t_ = obs.t_s;
       survey_best_q_neck_ = rs.q_neck;
     }
     if (survey_leg_ == 0) {
@@ -413,11 +412,7 @@ Behaviour::StepPlan Behaviour::plan_step(const Pose& X_BO) const {
   plan.step = StepCommand{length, r};
   // The table: never end a step with the body nearer the face plane than min_face_distance
   // (within a table's width of the box) — the box stands at the table's front edge.
-  Vec2 p_end(length, 0.0);
-  if (std::isfinite(r)) {
-    const double kappa = -1.0 / r, psi_end = kappa * length;
-    p_end = Vec2(std::sin(psi_end) / kappa, (1.0 - std::cos(psi_end)) / kappa);
-  }
+  const Vec2 p_end = control::step_displacement(plan.step).translation().head<2>();
   if (!clear_of_table(X_BF, p_end) || !arm_clear_while_stepping(X_BF, plan.step)) plan.blocked = true;
   // Walked past it: the box is no longer ahead of the body (no forward arc gets there).
   if (p_box.x() < 0.5 * cfg_.grasp.stand_x_m) plan.blocked = true;
@@ -441,7 +436,6 @@ bool Behaviour::arm_clear_while_stepping(const Pose& X_BF, const StepCommand& st
   control::ChainFrames f;
   control::chain_frames(desc_.right_arm, q_arm_now_, f);
   const Pose X_OB = X_BF.inverse();
-  const double y_top = -0.5 * cfg_.box.height_m, c = cfg_.grasp.table_clearance_m;
   // Sampled at four points along the step and up to 0.7 A to either side of each (a
   // narrower model of the sway, the CoM over the left foot at a third of the step and the
   // right at two thirds, missed a contact in the trials).
@@ -452,10 +446,16 @@ bool Behaviour::arm_clear_while_stepping(const Pose& X_BF, const StepCommand& st
       X.translation() += X.linear() * Vec3(0.0, side, 0.0);
       for (int i = 1; i <= f.n; ++i) {
         const Vec3 p_O = X_OB * (X * f.X_Bi[i].translation());
-        if (p_O.z() < c && p_O.y() < y_top + c && std::abs(p_O.x()) < cfg_.walk.table_half_width_m) return false;
+        if (within_table_top(p_O) && std::abs(p_O.x()) < cfg_.walk.table_half_width_m) return false;
       }
     }
   return true;
+}
+
+bool Behaviour::within_table_top(const Vec3& p_O) const {
+  // Behind the marked face and below the box's bottom face (the table top), with clearance.
+  const double c = cfg_.grasp.table_clearance_m;
+  return p_O.z() < c && p_O.y() < -0.5 * cfg_.box.height_m + c;
 }
 
 bool Behaviour::clear_of_table(const Pose& X_BF, const Vec2& p_end) const {
@@ -495,7 +495,6 @@ control::GraspDecision Behaviour::decide(const Pose& X_BO, const Vec6d& q_seed) 
   // table (behind the marked face), and outside the box but for the fingers: at pre-grasp,
   // grasp and on the straight line between.
   const Pose X_OB = face_pose(X_BO).inverse();
-  const double y_top = -0.5 * cfg_.box.height_m;
   const double bc = cfg_.grasp.box_clearance_m;
   struct Hit {
     int link = 0;
@@ -511,7 +510,7 @@ control::GraspDecision Behaviour::decide(const Pose& X_BO, const Vec6d& q_seed) 
       for (int k = 0; k <= n; ++k) {
         const Vec3 p_B = a + (b - a) * (static_cast<double>(k) / n);
         const Vec3 p_O = X_OB * p_B;
-        if (p_O.z() < cfg_.grasp.table_clearance_m && p_O.y() < y_top + cfg_.grasp.table_clearance_m) return {i + 1, false};
+        if (within_table_top(p_O)) return {i + 1, false};
         // The box's centre is half its depth behind the face (frame O's axes).
         if ((p_B - p_tool).norm() >= cfg_.grasp.finger_length_m && std::abs(p_O.x()) < 0.5 * cfg_.box.width_m + bc &&
             std::abs(p_O.y()) < 0.5 * cfg_.box.height_m + bc && std::abs(p_O.z() + 0.5 * cfg_.box.depth_m) < 0.5 * cfg_.box.depth_m + bc)

@@ -16,13 +16,19 @@
 namespace vgrasp::vision {
 namespace {
 
+// A quad's ray test in single precision, laid out for SIMD: a ray r = (x, y, 1) meets the
+// plane at t = np0 / (n · r), at coordinates a = t (ea_s · r) - ca, b = t (eb_s · r) - cb.
+// Single precision is ample: t is a depth (relative error ~1e-7, i.e. < 1 µm at 2.5 m;
+// coplanar layers such as the marker on its face are 0.1 mm apart), a and b place a hit
+// to ~1e-5 px.
+struct QuadF {
+  float nx, ny, nz, np0, ax, ay, az, ca, bx, by, bz, cb;
+};
+
 struct Quad {
   Vec3 p0, ea, eb, n;
-  double inv_la2 = 0, inv_lb2 = 0;
   double n_p0 = 0;
-  // For a ray r = (x, y, 1) hitting at t: a = t (ea_s · r) - ca, b = t (eb_s · r) - cb.
-  Vec3 ea_s, eb_s;
-  double ca = 0, cb = 0;
+  QuadF f{};  ///< the ray test (built from the above)
   cv::Vec3f bright, dark;
   const cv::Mat* texture = nullptr;
   int checker_a = 0, checker_b = 0;
@@ -80,21 +86,6 @@ inline Hit shade(const Quad& q, double a, double b) {
     return {q.id * 65536 + (dark ? 1 : 2), dark ? q.dark : q.bright};
   }
   return {q.id * 65536, q.bright};
-}
-
-// A quad's ray test in single precision, laid out for SIMD: a ray r = (x, y, 1) meets the
-// plane at t = np0 / (n · r), at coordinates a = t (ea_s · r) - ca, b = t (eb_s · r) - cb.
-// Single precision is ample: t is a depth (relative error ~1e-7, i.e. < 1 µm at 2.5 m;
-// coplanar layers such as the marker on its face are 0.1 mm apart), a and b place a hit
-// to ~1e-5 px.
-struct QuadF {
-  float nx, ny, nz, np0, ax, ay, az, ca, bx, by, bz, cb;
-};
-
-QuadF to_float(const Quad& q) {
-  auto f = [](double v) { return static_cast<float>(v); };
-  return {f(q.n.x()),    f(q.n.y()),    f(q.n.z()),    f(q.n_p0), f(q.ea_s.x()), f(q.ea_s.y()),
-          f(q.ea_s.z()), f(q.ca),       f(q.eb_s.x()), f(q.eb_s.y()), f(q.eb_s.z()), f(q.cb)};
 }
 
 // Nearest hit of quad k along n rays (x[i], y[i]) against the best so far (t, q, a, b).
@@ -183,12 +174,12 @@ Quad make_quad(const SceneQuad& s, const Pose& X_CS, const Vec3& light_S, int id
   q.eb = X_CS.linear() * s.eb;
   q.n = q.ea.cross(q.eb).normalized();
   q.n_p0 = q.n.dot(q.p0);
-  q.inv_la2 = 1.0 / q.ea.squaredNorm();
-  q.inv_lb2 = 1.0 / q.eb.squaredNorm();
-  q.ea_s = q.ea * q.inv_la2;
-  q.eb_s = q.eb * q.inv_lb2;
-  q.ca = q.p0.dot(q.ea_s);
-  q.cb = q.p0.dot(q.eb_s);
+  {
+    const Vec3 ea_s = q.ea * (1.0 / q.ea.squaredNorm()), eb_s = q.eb * (1.0 / q.eb.squaredNorm());
+    auto f = [](double v) { return static_cast<float>(v); };
+    q.f = {f(q.n.x()),  f(q.n.y()),  f(q.n.z()),  f(q.n_p0),        f(ea_s.x()), f(ea_s.y()),
+           f(ea_s.z()), f(q.p0.dot(ea_s)), f(eb_s.x()), f(eb_s.y()), f(eb_s.z()), f(q.p0.dot(eb_s))};
+  }
   double shade = 1.0;
   if (s.shaded) {
     const Vec3 n_S = s.ea.cross(s.eb).normalized();
@@ -233,8 +224,6 @@ cv::Mat render_quads(const CameraIntrinsics& cam, std::vector<Quad>& quads, cons
   // pixel-corner ray within each quad's bbox. Rows are independent (parallel, and the
   // result does not depend on the split).
   const size_t ng = ws.rays.size();
-  std::vector<QuadF> qf(quads.size());
-  for (size_t k = 0; k < quads.size(); ++k) qf[k] = to_float(quads[k]);
   ws.best_t.resize(ng);
   ws.best_q.resize(ng);
   ws.best_a.resize(ng);
@@ -248,7 +237,7 @@ cv::Mat render_quads(const CameraIntrinsics& cam, std::vector<Quad>& quads, cons
         const Quad& q = quads[k];
         if (j < q.v0 || j > q.v1 || q.u1 < q.u0) continue;
         const size_t g = static_cast<size_t>(j) * gw + q.u0;
-        nearest_hits(qf[k], static_cast<int>(k), &ws.ray_x[g], &ws.ray_y[g], q.u1 - q.u0 + 1, &ws.best_t[g],
+        nearest_hits(q.f, static_cast<int>(k), &ws.ray_x[g], &ws.ray_y[g], q.u1 - q.u0 + 1, &ws.best_t[g],
                      &ws.best_q[g], &ws.best_a[g], &ws.best_b[g]);
       }
     }
@@ -321,7 +310,7 @@ cv::Mat render_quads(const CameraIntrinsics& cam, std::vector<Quad>& quads, cons
         std::fill(st.begin(), st.end(), 1e30f);
         std::fill(sq.begin(), sq.end(), -1);
         for (const int k : active)
-          nearest_hits(qf[static_cast<size_t>(k)], k, sx.data(), sy.data(), ns, st.data(), sq.data(), sa.data(), sb.data());
+          nearest_hits(quads[static_cast<size_t>(k)].f, k, sx.data(), sy.data(), ns, st.data(), sq.data(), sa.data(), sb.data());
         cv::Vec3f sum(0, 0, 0);
         for (int k = 0; k < ns; ++k) {
           const int qk = sq[static_cast<size_t>(k)];

@@ -124,6 +124,9 @@ class Behaviour {
   /// Whether the arm, as it is now, stays off the table top while the body makes `step`
   /// (sampled along it, with the gait's sideways sway), for the marked face at X_BF.
   bool arm_clear_while_stepping(const Pose& X_BF, const StepCommand& step) const;
+  /// A point in the marker frame O inside the table top's keep-out (behind the face, below
+  /// the box's bottom, grasp.table_clearance_m around it): shared by the grasp and step checks.
+  bool within_table_top(const Vec3& p_O) const;
   Pose face_pose(const Pose& X_BO) const;
   /// decide_grasp plus the table: the arm clear of the table top on the whole approach.
   control::GraspDecision decide(const Pose& X_BO, const Vec6d& q_seed) const;
@@ -180,7 +183,7 @@ class Behaviour {
   int survey_leg_ = 0;
   double survey_since_ = 0.0;
   int survey_observations_ = 0;
-  double survey_best_range_m_ = 0.0, survey_best_t_ = 0.0;
+  double survey_best_range_m_ = 0.0;
   Pose survey_best_X_WO_ = Pose::Identity();
   Vec2 survey_best_q_neck_ = Vec2::Zero();  ///< where the neck was for the nearest sighting
   void survey_tick(const RobotState& rs, double dt);
