@@ -15,6 +15,13 @@ const char* to_string(DecodeError e) {
   return "unknown";
 }
 
+namespace {
+std::string fmt_hex(std::uint8_t b) {
+  static const char* digits = "0123456789abcdef";
+  return {digits[b >> 4], digits[b & 15]};
+}
+}  // namespace
+
 FrameDecoder::FrameDecoder(std::size_t max_message_bytes) : max_message_bytes_(max_message_bytes) {}
 
 void FrameDecoder::feed(const void* data, std::size_t size) {
@@ -45,6 +52,11 @@ FrameDecoder::Status FrameDecoder::next_raw(std::string& body) {
   bool complete = false;
   while (prefix < avail && prefix < kMaxVarintBytes) {
     const std::uint8_t byte = p[prefix];
+    // The 10th byte holds bit 63 only: anything above would be cut off modulo 2^64
+    // (protobuf's reader refuses such a varint too).
+    if (prefix == kMaxVarintBytes - 1 && byte > 1)
+      return fail(DecodeError::kVarintTooLong, 0, "length prefix overflows 64 bits (10th byte 0x" +
+                                                      fmt_hex(byte) + ")");
     length |= static_cast<std::uint64_t>(byte & 0x7f) << (7 * prefix);
     ++prefix;
     if ((byte & 0x80) == 0) {

@@ -5,6 +5,8 @@
 #include <set>
 #include <sstream>
 
+#include "vgrasp/vision/pose_lm.hpp"
+
 namespace vgrasp::proto {
 
 void to_proto(const Pose& X, v1::Pose& out) {
@@ -199,6 +201,21 @@ std::string validate(const v1::ModelResult& r) {
 double position_sigma_m(const v1::MarkerObservation& obs) {
   if (obs.pose_covariance_size() != 36) return 0.0;
   return std::sqrt(std::max(0.0, obs.pose_covariance(0) + obs.pose_covariance(7) + obs.pose_covariance(14)));
+}
+
+double rotation_sigma_rad(const v1::MarkerObservation& obs) {
+  if (obs.pose_covariance_size() != 36) return 0.0;
+  return std::sqrt(std::max(0.0, obs.pose_covariance(21) + obs.pose_covariance(28) + obs.pose_covariance(35)));
+}
+
+control::PoseSigma observation_sigma(const v1::MarkerObservation& obs, double fx_px, double fy_px) {
+  control::PoseSigma s{position_sigma_m(obs), rotation_sigma_rad(obs)};
+  if (fx_px > 0 && fy_px > 0 && obs.marker_side_m() > 0 && obs.has_x_co()) {
+    const Mat6 floor = vision::square_pose_covariance_floor(from_proto(obs.x_co()), obs.marker_side_m(), fx_px, fy_px);
+    s.position_m = std::max(s.position_m, std::sqrt(std::max(0.0, floor.topLeftCorner<3, 3>().trace())));
+    s.rotation_rad = std::max(s.rotation_rad, std::sqrt(std::max(0.0, floor.bottomRightCorner<3, 3>().trace())));
+  }
+  return s;
 }
 
 std::string validate(const v1::MarkerObservation& obs) {

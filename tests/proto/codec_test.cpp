@@ -144,6 +144,30 @@ TEST(FrameCodec, ElevenByteVarintIsRejected) {
   EXPECT_EQ(d.failure().code, DecodeError::kVarintTooLong);
 }
 
+TEST(FrameCodec, TenByteVarintWithBitsAbove63IsRejected) {
+  // 10 bytes, the last one 0x02: bit 64 of the length. Read modulo 2^64 it is a 5-byte
+  // frame, and protobuf 3.21's C++ reader does read it so (checked here, so that a
+  // change there shows); a length that does not fit 64 bits is malformed, and we refuse it.
+  const std::string prefix("\x85\x80\x80\x80\x80\x80\x80\x80\x80\x02", 10);
+  {
+    google::protobuf::io::ArrayInputStream raw(prefix.data(), static_cast<int>(prefix.size()));
+    google::protobuf::io::CodedInputStream in(&raw);
+    std::uint64_t v = 0;
+    EXPECT_TRUE(in.ReadVarint64(&v) && v == 5) << "protobuf's reading changed: " << v;
+  }
+  FrameDecoder d(std::numeric_limits<std::size_t>::max());
+  d.feed(prefix + "\x08\x01\x10\x02\x18");
+  v1::Envelope e;
+  ASSERT_EQ(d.next(e), FrameDecoder::Status::kError);
+  EXPECT_EQ(d.failure().code, DecodeError::kVarintTooLong);
+  EXPECT_NE(d.failure().message.find("overflows 64 bits"), std::string::npos) << d.failure().message;
+  // The largest 10-byte varint that fits (last byte 0x01) is a length, and too large.
+  FrameDecoder big(1u << 20);
+  big.feed(std::string("\xff\xff\xff\xff\xff\xff\xff\xff\xff\x01", 10));
+  ASSERT_EQ(big.next(e), FrameDecoder::Status::kError);
+  EXPECT_EQ(big.failure().code, DecodeError::kMessageTooLarge);
+}
+
 TEST(FrameCodec, GarbageBodyIsMalformedAndNamesTheOffset) {
   std::string s = encode_delimited(observation(1));
   const std::uint64_t second = s.size();

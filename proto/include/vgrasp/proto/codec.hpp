@@ -15,14 +15,17 @@
 namespace vgrasp::proto {
 
 inline constexpr std::uint32_t kProtocolMajor = 1;
-inline constexpr std::uint32_t kProtocolMinor = 3;  // 1: robot and simulator messages (20–25); 2: modelling (40–41);
-                                                    // 3: back and side steps (WalkStep.lateral_m, length_m < 0)
-inline constexpr std::size_t kDefaultMaxMessageBytes = 8u << 20;  // 8 MiB
+inline constexpr std::uint32_t kProtocolMinor = 4;  // 1: robot and simulator messages (20–25); 2: modelling (40–41);
+                                                    // 3: back and side steps (WalkStep.lateral_m, length_m < 0);
+                                                    // 4: clock-offset echoes, ROLE_OPERATOR, PERMISSION_DENIED,
+                                                    //    RESOURCE_EXHAUSTED
+inline constexpr std::size_t kDefaultMaxMessageBytes = 8u << 20;  // 8 MiB, once the peer is authenticated
+inline constexpr std::size_t kDefaultMaxHelloBytes = 4u << 10;     // 4 KiB: anything before the peer's Hello
 inline constexpr std::size_t kMaxVarintBytes = 10;
 
 enum class DecodeError {
   kNone,
-  kVarintTooLong,     ///< more than 10 length bytes with the continuation bit set
+  kVarintTooLong,     ///< more than 10 length bytes, or a 10th byte with bits above bit 63
   kMessageTooLarge,   ///< declared length above the configured maximum
   kMalformedMessage,  ///< the body does not parse as an Envelope
   kTruncated,         ///< stream ended inside a frame (reported by finish())
@@ -58,6 +61,9 @@ class FrameDecoder {
   /// Stream offset of the next frame to be decoded (bytes consumed so far).
   std::uint64_t consumed_bytes() const { return consumed_; }
   std::size_t max_message_bytes() const { return max_message_bytes_; }
+  /// Changes the cap for the frames still to come (a session raises it once the peer
+  /// is authenticated).
+  void set_max_message_bytes(std::size_t n) { max_message_bytes_ = n; }
 
  private:
   Status fail(DecodeError code, std::uint64_t declared, std::string message);

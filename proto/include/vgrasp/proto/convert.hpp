@@ -5,6 +5,7 @@
 
 #include <string>
 
+#include "vgrasp/control/safety_filter.hpp"
 #include "vgrasp/geometry/pose.hpp"
 #include "vgrasp/v1/vgrasp.pb.h"
 #include "vgrasp/vision/camera_model.hpp"
@@ -44,6 +45,15 @@ std::string validate(const v1::MarkerObservation& obs);
 /// 1-σ position uncertainty (m) of a validated observation: sqrt of the trace of the
 /// translation block of pose_covariance; 0 when no covariance was sent.
 double position_sigma_m(const v1::MarkerObservation& obs);
+/// The same for the rotation (rad): sqrt of the trace of the rotation-vector block.
+double rotation_sigma_rad(const v1::MarkerObservation& obs);
+
+/// Position and rotation σ of a validated FOUND observation as a consumer should use
+/// them: the published covariance, but never below what the detector can reach for this
+/// marker at this pose with this camera (vision::square_pose_covariance_floor; fx, fy of
+/// the CameraInfo; no floor when fx <= 0). A forged or buggy "zero covariance" then
+/// reads as the best the detector could do, not as certainty.
+control::PoseSigma observation_sigma(const v1::MarkerObservation& obs, double fx_px, double fy_px);
 
 /// One line in human-readable form (the demo prints these).
 std::string describe(const v1::MarkerObservation& obs);
