@@ -5,6 +5,8 @@ vgrasp_add_tests(GLOB ${CMAKE_CURRENT_SOURCE_DIR}/common/*/*_test.cpp DEPS vgras
 if(NOT VGRASP_COMMON_ONLY)
   vgrasp_add_tests(GLOB ${CMAKE_CURRENT_SOURCE_DIR}/proto/*_test.cpp DEPS vgrasp::proto LABELS unit)
   vgrasp_add_tests(GLOB ${CMAKE_CURRENT_SOURCE_DIR}/io/*_test.cpp DEPS vgrasp::io LABELS unit)
+  # The protocol's state machine, clock offset and authentication, without sockets.
+  vgrasp_add_tests(GLOB ${CMAKE_CURRENT_SOURCE_DIR}/net_protocol/*_test.cpp DEPS vgrasp::net_protocol LABELS unit)
 endif()
 
 if(NOT VGRASP_COMMON_ONLY)
@@ -13,7 +15,7 @@ if(NOT VGRASP_COMMON_ONLY)
     DEPS vgrasp::vision_server_lib vgrasp::inspect_lib LABELS integration TIMEOUT 120 SERIAL)
   target_compile_definitions(tls_test PRIVATE VGRASP_MAKE_CERTS="${PROJECT_SOURCE_DIR}/scripts/make-certs")
   vgrasp_add_tests(GLOB ${CMAKE_CURRENT_SOURCE_DIR}/control_client_net/*_test.cpp
-    DEPS vgrasp::vision_server_lib vgrasp::control_client_lib LABELS integration TIMEOUT 120 SERIAL)
+    DEPS vgrasp::vision_server_lib vgrasp::control_client_lib vgrasp::sim_world LABELS integration TIMEOUT 120 SERIAL)
 endif()
 
 if(NOT VGRASP_COMMON_ONLY AND EXISTS /usr/bin/python3)
@@ -66,7 +68,7 @@ endif()
 if(NOT VGRASP_COMMON_ONLY AND EXISTS /usr/bin/python3)
   # The main job's closed loop: robot_sim, vision_server and control_client as three
   # processes on loopback (lockstep clock), asserting the judge's outcome.
-  foreach(scenario easy unreachable kill_vision restart_vision)
+  foreach(scenario easy unreachable kill_vision restart_vision secured)
     add_test(NAME closed_loop_${scenario}
       COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/sim/closed_loop_test.py ${PROJECT_BINARY_DIR} ${scenario})
     set_tests_properties(closed_loop_${scenario} PROPERTIES LABELS integration TIMEOUT 300 RUN_SERIAL TRUE)

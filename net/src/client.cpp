@@ -1,6 +1,7 @@
 #include "vgrasp/net/client.hpp"
 
 #include <charconv>
+#include <random>
 #include <stdexcept>
 
 #include "vgrasp/io/log.hpp"
@@ -41,13 +42,34 @@ void ReconnectingClient::stop() {
   if (session_) session_->close("client stopping");
 }
 
+namespace {
+// Half the back-off plus a uniformly random part of the other half ("equal jitter").
+std::chrono::milliseconds jittered(std::chrono::milliseconds backoff, std::mt19937_64& rng) {
+  const auto half = backoff.count() / 2;
+  return std::chrono::milliseconds(half + std::uniform_int_distribution<long long>(0, backoff.count() - half)(rng));
+}
+bool is_refusal(v1::ErrorCode c) {
+  return c == v1::UNAUTHENTICATED || c == v1::PERMISSION_DENIED || c == v1::RESOURCE_EXHAUSTED ||
+         c == v1::PROTOCOL_VERSION_MISMATCH;
+}
+}  // namespace
+
 asio::awaitable<void> ReconnectingClient::run() {
   auto alive = alive_;
   auto backoff = options_.backoff_initial;
+  std::mt19937_64 rng(std::random_device{}());
+  // Since when nothing the server accepted: the back-off's cap grows after backoff_patience.
+  auto failing_since = std::chrono::steady_clock::now();
+  const auto cap = [&] {
+    return std::chrono::steady_clock::now() - failing_since < options_.backoff_patience
+               ? std::min(options_.backoff_max_early, options_.backoff_max)
+               : options_.backoff_max;
+  };
   int attempt = 0;
   tcp::resolver resolver(io_);
   while (*alive && !stopped_) {
     ++attempt;
+    ++attempts_;
     boost::system::error_code ec;
     const auto endpoints = co_await resolver.async_resolve(options_.server.host, std::to_string(options_.server.port),
                                                            asio::redirect_error(asio::use_awaitable, ec));
@@ -61,15 +83,15 @@ asio::awaitable<void> ReconnectingClient::run() {
         if (handlers_.on_gave_up) handlers_.on_gave_up("cannot connect to " + options_.server.to_string() + ": " + ec.message());
         co_return;
       }
+      const auto wait = jittered(backoff, rng);
       log::info("server {} not reachable ({}), retry {} in {} ms", options_.server.to_string(), ec.message(), attempt,
-                backoff.count());
-      wait_.expires_after(backoff);
+                wait.count());
+      wait_.expires_after(wait);
       co_await wait_.async_wait(asio::redirect_error(asio::use_awaitable, ec));
-      backoff = std::min(backoff * 2, options_.backoff_max);
+      backoff = std::min(backoff * 2, cap());
       continue;
     }
     attempt = 0;
-    backoff = options_.backoff_initial;
     ++connections_;
     std::string close_reason;
     Session::Handlers h;
@@ -99,16 +121,35 @@ asio::awaitable<void> ReconnectingClient::run() {
     if (!*alive) co_return;
     if (!session_->ready() && !options_.tls && close_reason == "peer closed the connection")
       close_reason += " before sending its Hello (a TLS server? then connect with --tls-ca)";
+    // The back-off starts over only after a session the server accepted.
+    const bool accepted = session_->accepted_by_peer();
+    const std::optional<v1::Error> refusal =
+        session_->peer_error() && session_->peer_error()->fatal() && is_refusal(session_->peer_error()->code())
+            ? session_->peer_error()
+            : std::nullopt;
     session_.reset();
-    log::warn("disconnected from {}: {}", options_.server.to_string(), close_reason);
+    if (refusal) {
+      close_reason = "refused by the server: " + v1::ErrorCode_Name(refusal->code()) + ": " + refusal->message();
+      log::error("{}: {}", options_.server.to_string(), close_reason);
+      if (handlers_.on_refused) handlers_.on_refused(*refusal);
+    } else {
+      log::warn("disconnected from {}: {}", options_.server.to_string(), close_reason);
+    }
     if (handlers_.on_disconnected) handlers_.on_disconnected(close_reason);
     if (stopped_) co_return;
-    if (!options_.reconnect) {
+    if (!options_.reconnect || (refusal && options_.give_up_when_refused)) {
       if (handlers_.on_gave_up) handlers_.on_gave_up(close_reason);
       co_return;
     }
-    wait_.expires_after(options_.backoff_initial);
+    if (accepted) {
+      backoff = options_.backoff_initial;
+      failing_since = std::chrono::steady_clock::now();
+    }
+    const auto wait = jittered(backoff, rng);
+    if (!accepted) log::info("reconnecting to {} in {} ms", options_.server.to_string(), wait.count());
+    wait_.expires_after(wait);
     co_await wait_.async_wait(asio::redirect_error(asio::use_awaitable, ec));
+    if (!accepted) backoff = std::min(backoff * 2, cap());
   }
 }
 

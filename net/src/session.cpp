@@ -18,29 +18,16 @@ std::int64_t wall_time_ns() {
       .count();
 }
 
-v1::Hello make_hello(v1::Role role, std::string name) {
+v1::Hello make_hello(v1::Role role, std::string name, std::string auth_token) {
   v1::Hello h;
   h.set_protocol_major(proto::kProtocolMajor);
   h.set_protocol_minor(proto::kProtocolMinor);
   h.set_role(role);
   h.set_name(std::move(name));
   h.set_software_version("vgrasp 0.1.0");
+  h.set_auth_token(std::move(auth_token));
   return h;
 }
-
-namespace {
-// Constant-time comparison, so the time taken does not reveal how much of a token matched.
-bool tokens_equal(const std::string& a, const std::string& b) {
-  unsigned char diff = static_cast<unsigned char>(a.size() != b.size());
-  const std::size_t n = std::max(a.size(), b.size());
-  for (std::size_t i = 0; i < n; ++i) {
-    const unsigned char x = i < a.size() ? static_cast<unsigned char>(a[i]) : 0;
-    const unsigned char y = i < b.size() ? static_cast<unsigned char>(b[i]) : 0;
-    diff |= static_cast<unsigned char>(x ^ y);
-  }
-  return diff == 0;
-}
-}  // namespace
 
 Session::Ptr Session::create(tcp::socket socket, v1::Hello local_hello, SessionOptions options, Handlers handlers,
                              TlsSide tls) {
@@ -49,14 +36,14 @@ Session::Ptr Session::create(tcp::socket socket, v1::Hello local_hello, SessionO
 
 Session::Session(tcp::socket socket, v1::Hello local_hello, SessionOptions options, Handlers handlers, TlsSide tls)
     : tls_side_(std::move(tls)),
-      local_hello_(std::move(local_hello)),
       options_(options),
       handlers_(std::move(handlers)),
-      decoder_(options.max_message_bytes),
+      protocol_(std::move(local_hello), ProtocolOptions{options.max_hello_bytes, options.max_message_bytes, options.tokens,
+                                                        options.heartbeat_period.count() > 0}),
       queue_(options.max_queued_frames),
       wake_writer_(socket.get_executor()),
       tick_(socket.get_executor()),
-      read_buffer_(64 * 1024) {
+      read_buffer_(1024) {  // small until the peer is authenticated (grown on ready)
   boost::system::error_code ec;
   const auto ep = socket.remote_endpoint(ec);
   peer_ = ec ? std::string("(unknown peer)") : ep.address().to_string() + ":" + std::to_string(ep.port());
@@ -84,11 +71,34 @@ Session::Session(tcp::socket socket, v1::Hello local_hello, SessionOptions optio
 
 Session::~Session() = default;
 
+// Bridges the protocol's requests to this session's queue and handlers.
+class Session::ProtocolSink final : public SessionProtocol::Sink {
+ public:
+  explicit ProtocolSink(Session& s) : s_(s) {}
+  void send(const v1::Envelope& e) override { s_.send(e); }  // never conflated: the first clock echo
+  std::string admit(const v1::Hello& h) override {
+    return s_.handlers_.admit ? s_.handlers_.admit(s_.shared_from_this(), h) : std::string();
+  }
+  void ready() override {
+    s_.read_buffer_.resize(64 * 1024);
+    // A player replays recorded time and sends no heartbeats of its own: its silences
+    // are the recording's, not a dead peer.
+    if (s_.protocol_.peer_hello().role() == v1::ROLE_PLAYER) s_.options_.silence_timeout = std::chrono::milliseconds(0);
+    if (s_.handlers_.on_ready) s_.handlers_.on_ready(s_.shared_from_this());
+  }
+  void message(const v1::Envelope& e, const std::string& body) override {
+    if (s_.handlers_.on_message) s_.handlers_.on_message(s_.shared_from_this(), e, body);
+  }
+  void fail(v1::ErrorCode code, const std::string& message) override { s_.fail(code, message); }
+  bool open() const override { return !s_.closed_ && !s_.closing_; }
+
+ private:
+  Session& s_;
+};
+
 void Session::start() {
   started_ = last_received_ = std::chrono::steady_clock::now();
-  v1::Envelope hello;
-  *hello.mutable_hello() = local_hello_;
-  send(hello);  // queued; written once the (TLS) connection is up
+  send(protocol_.hello(now_ns()));  // queued; written once the (TLS) connection is up
   auto self = shared_from_this();
   asio::co_spawn(socket().get_executor(), [self] { return self->handshake_then_run(); }, asio::detached);
   asio::co_spawn(socket().get_executor(), [self] { return self->timer_loop(); }, asio::detached);
@@ -183,8 +193,8 @@ awaitable<void> Session::read_loop() {
     if (ec) {
       // A TLS peer that closes its socket without close_notify reads as a truncated stream.
       if (ec == asio::error::eof || ec == asio::error::connection_reset || ec == ssl::error::stream_truncated) {
-        if (decoder_.finish() == proto::FrameDecoder::Status::kError)
-          close("disconnected mid-message: " + decoder_.failure().message);
+        if (const std::string partial = protocol_.finish(); !partial.empty())
+          close("disconnected mid-message: " + partial);
         else
           close(ec == asio::error::eof ? "peer closed the connection" : "connection reset by peer");
       } else {
@@ -195,61 +205,12 @@ awaitable<void> Session::read_loop() {
     if (closing_) continue;  // draining: ignore anything further from a peer we are dropping
     stats_.bytes_received += n;
     last_received_ = std::chrono::steady_clock::now();
-    decoder_.feed(read_buffer_.data(), n);
-    while (!closed_ && !closing_) {
-      const auto st = decoder_.next_raw(body);
-      if (st == proto::FrameDecoder::Status::kNeedMore) break;
-      if (st == proto::FrameDecoder::Status::kError) {
-        const auto& f = decoder_.failure();
-        fail(f.code == proto::DecodeError::kMessageTooLarge ? v1::MESSAGE_TOO_LARGE : v1::MALFORMED_MESSAGE,
-             f.message);
-        break;
-      }
-      ++stats_.frames_received;
-      handle_frame(body);
-    }
+    const auto frames_before = protocol_.frames_received();
+    ProtocolSink sink(*this);
+    protocol_.feed(read_buffer_.data(), n, now_ns(), sink);
+    stats_.frames_received += protocol_.frames_received() - frames_before;
+    stats_.unknown_payloads = protocol_.unknown_payloads();
   }
-}
-
-void Session::handle_frame(const std::string& body) {
-  v1::Envelope e;
-  if (!e.ParseFromString(body)) {
-    fail(v1::MALFORMED_MESSAGE, "frame of " + std::to_string(body.size()) +
-                                    " bytes does not parse as vgrasp.v1.Envelope");
-    return;
-  }
-  if (!ready_) {
-    if (e.payload_case() != v1::Envelope::kHello) {
-      fail(v1::UNEXPECTED_MESSAGE, "expected Hello as the first message, got " + proto::payload_name(e));
-      return;
-    }
-    peer_hello_ = e.hello();
-    if (peer_hello_.protocol_major() != proto::kProtocolMajor) {
-      fail(v1::PROTOCOL_VERSION_MISMATCH,
-           "protocol version mismatch: peer speaks " + std::to_string(peer_hello_.protocol_major()) + "." +
-               std::to_string(peer_hello_.protocol_minor()) + ", this side speaks " +
-               std::to_string(proto::kProtocolMajor) + "." + std::to_string(proto::kProtocolMinor));
-      return;
-    }
-    if (!options_.required_token.empty() && !tokens_equal(peer_hello_.auth_token(), options_.required_token)) {
-      fail(v1::UNAUTHENTICATED, peer_hello_.auth_token().empty()
-                                    ? "authentication required: Hello carries no auth_token"
-                                    : "authentication failed: wrong auth_token");
-      return;
-    }
-    ready_ = true;
-    if (handlers_.on_ready) handlers_.on_ready(shared_from_this());
-    return;
-  }
-  if (e.payload_case() == v1::Envelope::kHello) {
-    fail(v1::UNEXPECTED_MESSAGE, "second Hello on an established session");
-    return;
-  }
-  if (e.payload_case() == v1::Envelope::PAYLOAD_NOT_SET) {
-    ++stats_.unknown_payloads;  // a newer minor version's message: ignore it
-    return;
-  }
-  if (handlers_.on_message) handlers_.on_message(shared_from_this(), e, body);
 }
 
 awaitable<void> Session::write_loop() {
@@ -308,7 +269,7 @@ awaitable<void> Session::timer_loop() {
         close("no TLS handshake within " + std::to_string(options_.hello_timeout.count()) + " ms");
         break;
       }
-      if (!ready_ && now - started_ > options_.hello_timeout) {
+      if (!ready() && now - started_ > options_.hello_timeout) {
         fail(v1::UNEXPECTED_MESSAGE, "no Hello received within " +
                                          std::to_string(options_.hello_timeout.count()) + " ms");
         continue;
@@ -317,16 +278,16 @@ awaitable<void> Session::timer_loop() {
         close("peer silent for more than " + std::to_string(options_.silence_timeout.count()) + " ms");
         break;
       }
-      if (ready_ && options_.heartbeat_period.count() > 0 && now >= next_heartbeat) {
-        v1::Envelope hb;
-        hb.mutable_heartbeat()->set_sender_time_ns(wall_time_ns());
-        hb.mutable_heartbeat()->set_sequence(++heartbeat_sequence_);
-        send(hb, Conflation::kHeartbeat);
+      if (ready() && options_.heartbeat_period.count() > 0 && now >= next_heartbeat) {
+        send(protocol_.heartbeat(now_ns()), Conflation::kHeartbeat);
         next_heartbeat = now + options_.heartbeat_period;
       }
+      // Before the Hello there is no heartbeat to send: do not wake for one (a due time
+      // left in the past would spin this loop until the Hello deadline).
       if (options_.heartbeat_period.count() <= 0) next_heartbeat = now + std::chrono::hours(1);
+      if (!ready()) next_heartbeat = std::max(next_heartbeat, now + options_.heartbeat_period);
       auto wake = next_heartbeat;
-      if (!ready_) wake = std::min(wake, started_ + options_.hello_timeout + std::chrono::milliseconds(1));
+      if (!ready()) wake = std::min(wake, started_ + options_.hello_timeout + std::chrono::milliseconds(1));
       if (options_.silence_timeout.count() > 0)
         wake = std::min(wake, last_received_ + options_.silence_timeout + std::chrono::milliseconds(1));
       tick_.expires_at(wake);

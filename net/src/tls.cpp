@@ -86,14 +86,15 @@ std::shared_ptr<ssl::context> make_server_tls_context(const TlsFiles& f) {
 }
 
 std::shared_ptr<ssl::context> make_client_tls_context(const TlsFiles& f) {
+  const std::string& p = f.flag_prefix;
   if (f.ca.empty())
-    throw std::runtime_error("--tls-ca: the CA that signed the server's certificate is required for TLS "
-                             "(an unverified server could be anyone)");
+    throw std::runtime_error(p + "tls-ca: the CA that signed the server's certificate is required for TLS "
+                                 "(an unverified server could be anyone)");
   auto ctx = base_context(ssl::context::tls_client);
-  load_ca(*ctx, "--tls-ca", f.ca);
+  load_ca(*ctx, p + "tls-ca", f.ca);
   ctx->set_verify_mode(ssl::verify_peer);
-  if (!f.certificate.empty()) load_identity(*ctx, f, "--tls-cert", "--tls-key");
-  else if (!f.private_key.empty()) throw std::runtime_error("--tls-key needs --tls-cert (the client certificate)");
+  if (!f.certificate.empty()) load_identity(*ctx, f, p + "tls-cert", p + "tls-key");
+  else if (!f.private_key.empty()) throw std::runtime_error(p + "tls-key needs " + p + "tls-cert (the client certificate)");
   return ctx;
 }
 
@@ -107,7 +108,8 @@ std::shared_ptr<ssl::context> server_tls_context_from_flags(const TlsFiles& f) {
 std::shared_ptr<ssl::context> client_tls_context_from_flags(const TlsFiles& f) {
   if (f.client_enabled()) return make_client_tls_context(f);
   if (!f.certificate.empty() || !f.private_key.empty() || !f.server_name.empty())
-    throw std::runtime_error("--tls-cert / --tls-key / --tls-server-name need --tls-ca (TLS is off without it)");
+    throw std::runtime_error(f.flag_prefix + "tls-cert / " + f.flag_prefix + "tls-key / " + f.flag_prefix +
+                             "tls-server-name need " + f.flag_prefix + "tls-ca (TLS is off without it)");
   return nullptr;
 }
 

@@ -1,7 +1,10 @@
-// The control client's vision link through a fault-injecting proxy (issue 7):
-// fragmentation, latency and jitter are invisible; connections reset in the
-// middle of a message are never turned into a (partial) observation and are
-// reconnected; a server that comes back is found again within a second.
+// The control client's vision link through a fault-injecting proxy: fragmentation,
+// latency and jitter are invisible; connections reset in the middle of a message are
+// never turned into a (partial) observation and are reconnected; a server that comes
+// back is found again within a second; one that vanished without closing its socket
+// (half-open TCP) is noticed by the silence timeout and reconnected.
+#include <cstdio>
+
 #include <gtest/gtest.h>
 
 #include "../support/fault_proxy.hpp"
@@ -11,6 +14,7 @@
 namespace vgrasp::testing {
 namespace {
 
+using namespace std::chrono_literals;
 constexpr auto kWatchdog = std::chrono::milliseconds(500);
 
 // Waits (bounded) until `pred` holds, polling; false on timeout.
@@ -80,6 +84,26 @@ TEST(FaultProxy, AServerThatComesBackIsFoundWithinASecond) {
   const auto found = link.wait_for(TargetState::kFound, mark2, std::chrono::seconds(5));
   ASSERT_TRUE(found);
   EXPECT_LE(*found - back, std::chrono::milliseconds(1000));
+}
+
+TEST(FaultProxy, AServerThatVanishedWithoutClosingIsNoticedAndReconnected) {
+  LiveServer server;
+  FaultProxy proxy(server.port(), {});
+  LinkRunner link(proxy.port(), 500ms);  // client defaults: 3.5 s silence timeout
+  ASSERT_TRUE(link.wait_for(TargetState::kFound, 0, 3000ms));
+  const auto before = link.stats().observations;
+  const auto cut = std::chrono::steady_clock::now();
+  proxy.blackhole_connections();  // half-open: no FIN, no RST, nothing
+  const std::size_t mark = link.transitions();
+  ASSERT_TRUE(link.wait_for(TargetState::kLost, mark, 2000ms)) << "the watchdog notices the silence";
+  // The silence timeout closes the dead session; the new one goes through the proxy again.
+  eventually([&] { return link.connections() >= 2; }, 8000ms);
+  const double reconnect_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - cut).count();
+  ASSERT_EQ(link.connections(), 2u) << "still on the dead connection after " << reconnect_s << " s";
+  EXPECT_LT(reconnect_s, 3.5 + 1.5) << "silence timeout plus a reconnect back-off";
+  std::printf("half-open connection: reconnected %.2f s after the server went silent\n", reconnect_s);
+  EXPECT_TRUE(link.wait_for(TargetState::kFound, mark, 3000ms));
+  EXPECT_GT(link.stats().observations, before);
 }
 
 }  // namespace

@@ -44,7 +44,10 @@ TEST_F(RecordPlay, ReplayingARecordingReproducesItByteForByte) {
   auto rec = inspect::read_recording(first.string());
   ASSERT_FALSE(rec.damaged) << rec.damage;
   ASSERT_EQ(rec.frames.size(), 60u);
-  EXPECT_TRUE(rec.frames.front().envelope.has_camera_info()) << "CameraInfo comes first after the handshake";
+  // After the handshake: the server's clock echo of our Hello, then CameraInfo.
+  ASSERT_TRUE(rec.frames[0].envelope.has_heartbeat());
+  EXPECT_NE(rec.frames[0].envelope.heartbeat().echo_sender_time_ns(), 0);
+  EXPECT_TRUE(rec.frames[1].envelope.has_camera_info()) << "CameraInfo comes next";
 
   for (double rate : {0.0, 4.0}) {
     net::asio::io_context io;

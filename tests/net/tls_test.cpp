@@ -141,8 +141,8 @@ class Tls : public TempDirTest {
   std::unique_ptr<LiveServer> tls_server(bool require_client_cert = false, std::string token = {}) const {
     auto o = LiveServer::defaults(60);
     o.server.tls = net::make_server_tls_context(server_files(require_client_cert));
-    o.server.session.required_token = std::move(token);
-    o.server.session.hello_timeout = std::chrono::milliseconds(1000);
+    if (!token.empty()) o.server.session.tokens = {{std::move(token), std::nullopt, "test"}};
+    o.server.pending_timeout = std::chrono::milliseconds(1000);
     return std::make_unique<LiveServer>(o);
   }
   static net::ClientOptions client_options(std::uint16_t port, const net::TlsFiles& f, std::string name = {}) {

@@ -14,14 +14,22 @@ namespace {
 using ::testing::HasSubstr;
 using Case = v1::Envelope::PayloadCase;
 
-TEST(VisionServerStream, HandshakeThenCameraInfoThenObservationsInOrder) {
+TEST(VisionServerStream, HandshakeThenClockEchoThenCameraInfoThenObservationsInOrder) {
   LiveServer server;
   RawClient c(server.port());
+  const std::int64_t t1 = net::wall_time_ns();
   c.send_hello();
   auto hello = c.next();
   ASSERT_TRUE(hello && hello->has_hello());
   EXPECT_EQ(hello->hello().role(), v1::ROLE_VISION_SERVER);
   EXPECT_EQ(hello->hello().protocol_major(), proto::kProtocolMajor);
+  EXPECT_GT(hello->hello().sender_time_ns(), 0) << "the server stamps its Hello (clock offset)";
+  // Right after accepting our Hello, before any data: the echo of its time stamp.
+  auto echo = c.next();
+  ASSERT_TRUE(echo && echo->has_heartbeat()) << (echo ? proto::payload_name(*echo) : "nothing");
+  EXPECT_GE(echo->heartbeat().echo_sender_time_ns(), t1);
+  EXPECT_GE(echo->heartbeat().echo_receive_time_ns(), echo->heartbeat().echo_sender_time_ns() - 5'000'000)
+      << "one clock, one machine: received after sent, within scheduling noise";
   auto info = c.next();
   ASSERT_TRUE(info && info->has_camera_info()) << (info ? proto::payload_name(*info) : "nothing");
   EXPECT_TRUE(proto::validate(info->camera_info()).empty());
@@ -215,7 +223,7 @@ TEST_F(MisbehavingClient, DisconnectMidMessageLeavesOthersServed) {
 TEST(VisionServerCommands, PickOnTheMarkerIsAckedAndBadCommandsGetErrorsWithTheirRequestId) {
   LiveServer server;
   RawClient c(server.port());
-  c.send_hello();
+  c.send_operator_hello();
   auto obs = c.next_of(Case::kMarkerObservation);
   ASSERT_TRUE(obs && obs->marker_observation().status() == v1::FOUND);
   // Pick at the marker centre of the latest frame.

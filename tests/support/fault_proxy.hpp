@@ -10,6 +10,9 @@
 //                    (SO_LINGER 0: RST), typically in the middle of a message
 //   refuse           accept and close at once (the server is "down")
 //   drop_connections end every open connection now
+//   blackhole_connections  the open connections go silent both ways and stay open
+//                    (a peer that vanished without FIN or RST: half-open TCP);
+//                    connections made afterwards work normally
 // The sleeping here is the injected fault itself, never a wait for a test to pass.
 #include <arpa/inet.h>
 #include <netinet/in.h>
@@ -80,6 +83,8 @@ class FaultProxy {
     for (int fd : fds_)
       if (fd >= 0) ::shutdown(fd, SHUT_RDWR);
   }
+  /// Every open connection from now on swallows what it reads, both ways, and never closes.
+  void blackhole_connections() { blackhole_epoch_ = accepted_.load(); }
   int accepted() const { return accepted_; }
   int cuts() const { return cuts_; }
 
@@ -110,19 +115,24 @@ class FaultProxy {
       if (opt_.cut_max > 0) cut = std::uniform_int_distribution<std::size_t>(opt_.cut_min, opt_.cut_max)(rng_);
       fds_.push_back(c);
       fds_.push_back(u);
-      pumps_.emplace_back([this, u, c, cut] { pump(u, c, cut, true); });
-      pumps_.emplace_back([this, c, u] { pump(c, u, 0, false); });
+      const int index = accepted_;
+      pumps_.emplace_back([this, u, c, cut, index] { pump(u, c, cut, true, index); });
+      pumps_.emplace_back([this, c, u, index] { pump(c, u, 0, false, index); });
     }
   }
 
   // from → to; `cut` bytes (0 = never) then a reset of `to` (the client side).
-  void pump(int from, int to, std::size_t cut, bool downstream) {
+  void pump(int from, int to, std::size_t cut, bool downstream, int index) {
     std::vector<char> buf(65536);
     std::size_t forwarded = 0;
     std::mt19937 rng(static_cast<unsigned>(from * 7919 + to));
     for (;;) {
       const ssize_t n = ::read(from, buf.data(), buf.size());
-      if (n <= 0) break;
+      if (n <= 0) {
+        if (index <= blackhole_epoch_) continue_silently(from);
+        break;
+      }
+      if (index <= blackhole_epoch_) continue;  // swallowed
       std::size_t off = 0;
       while (off < static_cast<std::size_t>(n)) {
         std::size_t piece = static_cast<std::size_t>(n) - off;
@@ -152,6 +162,11 @@ class FaultProxy {
     ::shutdown(from, SHUT_RDWR);
   }
 
+  // A blackholed connection never shows an end either: wait for the proxy's own shutdown.
+  void continue_silently(int) {
+    while (!stop_) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+
   void close_now(int fd) {
     std::lock_guard lock(m_);
     for (int& f : fds_)
@@ -166,6 +181,7 @@ class FaultProxy {
   int listen_fd_ = -1;
   std::atomic<bool> stop_{false}, refuse_{false};
   std::atomic<int> accepted_{0}, cuts_{0};
+  std::atomic<int> blackhole_epoch_{0};  ///< connections with index <= this are blackholed
   std::thread acceptor_;
   std::mutex m_;
   std::vector<int> fds_;

@@ -29,13 +29,17 @@ class RawClient {
 
   void send_bytes(const std::string& bytes) { net::asio::write(socket_, net::asio::buffer(bytes)); }
   void send(const v1::Envelope& e) { send_bytes(proto::encode_delimited(e)); }
-  void send_hello(std::uint32_t major = proto::kProtocolMajor, const std::string& token = {}) {
+  void send_hello(std::uint32_t major = proto::kProtocolMajor, const std::string& token = {},
+                  v1::Role role = v1::ROLE_INSPECTOR) {
     v1::Envelope e;
-    *e.mutable_hello() = net::make_hello(v1::ROLE_INSPECTOR, "raw test client");
+    *e.mutable_hello() = net::make_hello(role, "raw test client");
     e.mutable_hello()->set_protocol_major(major);
     e.mutable_hello()->set_auth_token(token);
+    e.mutable_hello()->set_sender_time_ns(net::wall_time_ns());
     send(e);
   }
+  /// A Hello as a peer that may send commands (SetTarget, ModelRequest).
+  void send_operator_hello(const std::string& token = {}) { send_hello(proto::kProtocolMajor, token, v1::ROLE_OPERATOR); }
 
   /// Next envelope, or nullopt at end of stream / timeout / decode error.
   std::optional<v1::Envelope> next(std::chrono::milliseconds timeout = std::chrono::milliseconds(3000)) {

@@ -25,13 +25,14 @@ namespace vgrasp::net {
 namespace ssl = asio::ssl;
 
 /// PEM files naming one side's identity and whom it trusts. The command-line
-/// flags of every tool map one to one onto these fields (tls_cli.hpp).
+/// flags of every tool map one to one onto these fields (security_cli.hpp).
 struct TlsFiles {
   std::string certificate;  ///< our certificate chain (server: required; client: optional client certificate)
   std::string private_key;  ///< its private key (required with `certificate`)
   std::string ca;           ///< server: CA for client certificates; client: CA the server's certificate must chain to
   bool require_client_certificate = false;  ///< server: refuse clients without a certificate from `ca`
   std::string server_name;  ///< client: name the server's certificate must carry (default: the host connected to)
+  std::string flag_prefix = "--";  ///< client: how its flags are spelt in messages ("--robot-" for --robot-tls-ca)
 
   bool server_enabled() const { return !certificate.empty(); }
   bool client_enabled() const { return !ca.empty(); }
