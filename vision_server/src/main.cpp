@@ -6,8 +6,7 @@
 #include <CLI/CLI.hpp>
 
 #include "vgrasp/io/log.hpp"
-#include "vgrasp/io/token_file.hpp"
-#include "vgrasp/net/tls_cli.hpp"
+#include "vgrasp/net/security_cli.hpp"
 #include "vgrasp/vision_server/vision_server.hpp"
 
 using namespace vgrasp;
@@ -65,16 +64,26 @@ int main(int argc, char** argv) {
   app.add_option("--annotate-every", o.annotate_every, "annotate every N-th frame")->capture_default_str();
   app.add_option("--stereo-calibration", o.stereo_calibration_path,
                  "stereo calibration YAML for ModelRequests that do not carry their own");
+  app.add_option("--model-max-views", o.model_limits.max_views, "ModelRequest: views at most")->capture_default_str();
+  app.add_option("--model-max-images", o.model_limits.max_images, "ModelRequest: distinct images at most")
+      ->capture_default_str();
+  app.add_option("--model-max-image-pixels", o.model_limits.max_image_pixels,
+                 "ModelRequest: pixels per image at most (read from the PNG/JPEG header before decoding)")
+      ->capture_default_str();
+  app.add_option("--model-max-total-pixels", o.model_limits.max_total_pixels,
+                 "ModelRequest: pixels of all its images together at most")
+      ->capture_default_str();
+  app.add_option("--model-queue", o.model_queue, "ModelRequests waiting at most, over all clients (one each)")
+      ->capture_default_str();
   bool no_adapt = false;
   app.add_flag("--no-adapt", no_adapt, "after a pick, do not follow slow illumination changes");
   app.add_option("--name", o.name, "name sent in Hello")->capture_default_str();
   app.add_option("--heartbeat-ms", heartbeat_ms, "heartbeat period, ms")->capture_default_str();
   app.add_option("--max-message-bytes", max_message_bytes, "largest accepted message")->capture_default_str();
-  std::string token_file;
-  app.add_option("--auth-token-file", token_file,
-                 "require this shared token (file, first line, chmod 600) in every client's Hello");
-  net::TlsFiles tls;
-  net::add_tls_server_flags(app, tls);
+  net::ServerSecurityFlags security;
+  net::add_server_security_flags(app, security, o.server);
+  net::ClientSecurityFlags source_security;
+  net::add_client_security_flags(app, source_security, "source-", "--source sim://");
   app.add_option("--log-level", log_level, "trace|debug|info|warn|error|off")->capture_default_str();
   app.add_option("--log-file", log_file, "also log to this file");
   CLI11_PARSE(app, argc, argv);
@@ -87,15 +96,15 @@ int main(int argc, char** argv) {
     if (!o.annotate_dir.empty()) std::filesystem::create_directories(o.annotate_dir);
     if (o.show && !std::getenv("DISPLAY") && !std::getenv("WAYLAND_DISPLAY") && !std::getenv("QT_QPA_PLATFORM"))
       throw std::runtime_error("--show needs a display: DISPLAY is not set");
-    if (!token_file.empty()) o.server.session.required_token = io::load_token_file(token_file);
-    o.server.tls = net::server_tls_context_from_flags(tls);
-    const bool loopback = o.server.bind_address == "127.0.0.1" || o.server.bind_address == "::1";
-    if (!loopback && o.server.session.required_token.empty() && !tls.require_client_certificate)
-      log::warn("listening on {} without --auth-token-file or --tls-require-client-cert: anyone on the network can "
-                "read the stream and send commands", o.server.bind_address);
-    if (!loopback && !o.server.tls)
-      log::warn("listening on {} without TLS (--tls-cert): the stream and the token travel in clear text",
-                o.server.bind_address);
+    net::apply_server_security(security, o.server);
+    {
+      net::ClientOptions sim_client;
+      v1::Hello sim_hello;
+      net::apply_client_security(source_security, sim_client, sim_hello);
+      o.source_options.sim_auth_token = sim_hello.auth_token();
+      o.source_options.sim_tls = sim_client.tls;
+      o.source_options.sim_tls_server_name = sim_client.tls_server_name;
+    }
     o.adapt_to_lighting = !no_adapt;
     o.server.session.heartbeat_period = std::chrono::milliseconds(heartbeat_ms);
     o.server.session.max_message_bytes = max_message_bytes;

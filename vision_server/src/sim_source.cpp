@@ -20,16 +20,20 @@ constexpr std::size_t kMaxWaiting = 4;
 
 class SimSource final : public FrameSource {
  public:
-  SimSource(std::string spec, const net::Endpoint& endpoint, double connect_timeout_s)
+  SimSource(std::string spec, const net::Endpoint& endpoint, const SourceOptions& options)
       : spec_(std::move(spec)), work_(net::asio::make_work_guard(io_)) {
+    const double connect_timeout_s = options.connect_timeout_s;
     net::ClientOptions co;
     co.server = endpoint;
-    co.session.silence_timeout = std::chrono::milliseconds(5000);
+    co.tls = options.sim_tls;
+    co.tls_server_name = options.sim_tls_server_name;
+    v1::Hello hello = net::make_hello(v1::ROLE_VISION_SERVER, "vision_server (sim source)");
+    hello.set_auth_token(options.sim_auth_token);
     client_ = std::make_unique<net::ReconnectingClient>(
-        io_, co, net::make_hello(v1::ROLE_VISION_SERVER, "vision_server (sim source)"),
+        io_, co, hello,
         net::ReconnectingClient::Handlers{{},
-                                          [this](const net::Session::Ptr&, const v1::Envelope& e, const std::string&) {
-                                            handle(e);
+                                          [this](const net::Session::Ptr& s, const v1::Envelope& e, const std::string&) {
+                                            handle(*s, e);
                                           },
                                           [this](const std::string& why) {
                                             log::warn("{}: disconnected ({}); reconnecting", spec_, why);
@@ -75,7 +79,7 @@ class SimSource final : public FrameSource {
     if (thread_.joinable()) thread_.join();
   }
 
-  void handle(const v1::Envelope& e) {
+  void handle(const net::Session& session, const v1::Envelope& e) {
     if (e.has_camera_info()) {
       const std::string problem = proto::validate(e.camera_info());
       if (!problem.empty()) {
@@ -97,7 +101,15 @@ class SimSource final : public FrameSource {
     Frame frame;
     frame.bgr.create(static_cast<int>(f.height_px()), static_cast<int>(f.width_px()), CV_8UC3);
     std::memcpy(frame.bgr.data, f.bgr8().data(), f.bgr8().size());
-    frame.capture_time_ns = f.capture_time_ns() > 0 ? f.capture_time_ns() : net::wall_time_ns();
+    // The simulator's clock mapped onto ours: every time this server publishes is on its
+    // own clock, whatever machine the frame came from.
+    const auto clock = session.clock();
+    if (!clock && f.capture_time_ns() > 0)
+      warnings_.warn("no clock offset", spec_ + ": no clock samples from the simulator yet; its capture times are "
+                                                "taken as this machine's");
+    frame.capture_time_ns = f.capture_time_ns() <= 0 ? net::wall_time_ns()
+                            : clock               ? clock->to_local_ns(f.capture_time_ns())
+                                                  : f.capture_time_ns();
     frame.source_time_s = f.sim_time_s();
     std::lock_guard lock(m_);
     if (frames_.size() >= kMaxWaiting) {
@@ -125,7 +137,7 @@ class SimSource final : public FrameSource {
 
 std::unique_ptr<FrameSource> open_sim_source(const std::string& spec, const SourceOptions& options) {
   const net::Endpoint endpoint = net::parse_endpoint(spec.substr(6), "--source sim://");
-  return std::make_unique<SimSource>(spec, endpoint, options.connect_timeout_s);
+  return std::make_unique<SimSource>(spec, endpoint, options);
 }
 
 }  // namespace vgrasp::vision_server

@@ -75,6 +75,13 @@ class OperatorWindow {
   std::optional<std::pair<double, double>> click_;
 };
 
+// Who may command the vision server (docs/security.md).
+VisionServerOptions with_permissions(VisionServerOptions o) {
+  o.server.permissions.allow(v1::Envelope::kSetTarget, {v1::ROLE_CONTROL_CLIENT, v1::ROLE_OPERATOR})
+      .allow(v1::Envelope::kModelRequest, {v1::ROLE_OPERATOR});
+  return o;
+}
+
 vision::CameraIntrinsics resolve_camera(const VisionServerOptions& o, const FrameSource& src) {
   if (!o.calibration_path.empty()) return io::load_camera_calibration(o.calibration_path).intrinsics;
   if (auto own = src.own_calibration()) return *own;
@@ -85,7 +92,7 @@ vision::CameraIntrinsics resolve_camera(const VisionServerOptions& o, const Fram
 
 VisionServer::VisionServer(asio::io_context& io, VisionServerOptions options)
     : io_(io),
-      options_(std::move(options)),
+      options_(with_permissions(std::move(options))),
       source_(open_source(options_.source, options_.source_options)),
       camera_(resolve_camera(options_, *source_)),
       server_(io, options_.server, net::make_hello(v1::ROLE_VISION_SERVER, options_.name),
@@ -101,7 +108,7 @@ VisionServer::VisionServer(asio::io_context& io, VisionServerOptions options)
   if (options_.modelling) {
     std::optional<stereo::StereoRig> rig;
     if (!options_.stereo_calibration_path.empty()) rig = io::load_stereo_calibration(options_.stereo_calibration_path);
-    modelling_ = std::make_unique<ModellingService>(io_, std::move(rig));
+    modelling_ = std::make_unique<ModellingService>(io_, std::move(rig), options_.model_queue, options_.model_limits);
   }
 }
 

@@ -13,12 +13,18 @@ search:                      # target lost / not yet seen: sweep the neck
   pan_speed_deg_s: 30
   tilt_deg: 0
   timeout_s: 30              # searching longer -> LOST
+  survey: true               # at the first sighting sweep the tilt range and track the nearest marker seen (ours)
+  survey_tilt_speed_deg_s: 40
 walking:
   mode: single_step          # single_step (thesis: step, stop, re-observe) | continuous (replan at step boundaries)
   generator: preview         # preview (Kajita 2003) | fourier (thesis Eqs. 3.3-3.6); for bridges that run it
   max_step_m: 0.10           # B
   min_step_m: 0.02
   min_turn_radius_m: 0.30    # |r_c| never smaller
+  max_back_step_m: 0.08      # corrective steps (ours) near the stand point when no forward arc
+  max_side_step_m: 0.08      # reaches it: straight back, or forward/back plus sideways...
+  max_fine_steps: 8          # ...at most this many...
+  fine_zone_m: 0.6           # ...and only within this of the stand point
   step_period_s: 0.5         # T
   double_support_s: 0.1      # tau
   step_height_m: 0.04
@@ -44,6 +50,8 @@ grasp:                       # thesis Sec. 6.2; the IK decision is decide_grasp 
   grip_tol_m: 0.004
   lift_height_m: 0.05
   table_clearance_m: 0.02    # the arm stays this far above the table top (the box's bottom)
+  box_clearance_m: 0.015     # and this far outside the box (link radius + margin)...
+  finger_length_m: 0.055     # ...except the fingers, this long before the gripper point (the palm counts)
   phase_timeout_s: 10
 behaviour:
   tick_hz: 100
@@ -57,11 +65,22 @@ behaviour:
 safety:                      # the safety layer between behaviour and robot (second, looser check)
   joint_margin_deg: 0.0      # commanded joints stay this far inside their limits
   max_step_length_m: 0.35    # longer steps are refused
+  max_back_step_m: 0.15      # longer back steps are refused
+  max_side_step_m: 0.15      # longer side steps are refused
   min_turn_radius_m: 0.15    # tighter arcs are refused
   pose_freshness_s: 0.4      # no steps while the object pose is older than this
   max_position_sigma_m: 0.10 # ... or more uncertain (1 sigma of the marker position)
-  max_object_jump_m: 0.30    # ... or jumped in W this far between accepted observations
-  jump_settle_observations: 3
+  # ... or seems to move: against each observation of the last motion_window_s, the
+  # displacement beyond motion_noise_sigmas x their combined sigma, over the time between
+  # them, faster than this (defaults for a static object: odometry and gait error only)
+  max_object_speed_m_s: 0.10
+  max_object_turn_rate_deg_s: 30
+  motion_noise_sigmas: 3.0
+  motion_window_s: 1.0
+  jump_settle_observations: 3        # consistent observations needed after such a motion
+  max_clock_lead_s: 0.05     # an observation time ahead of the robot's clock by more is refused
+  min_position_sigma_m: 0.0005       # uncertainties are never taken below these floors
+  min_rotation_sigma_deg: 0.1        # (the detector's own floor is applied first)
   grasp_arm_tolerance_deg: 1.5   # the gripper closes only with the arm this close to the verified grasp
 box:                         # the box carrying the marker (marker on the front face)
   width_m: 0.06

@@ -12,6 +12,8 @@
 
 #include "vgrasp/vision/camera_model.hpp"
 
+#include "vgrasp/net/tls.hpp"
+
 namespace vgrasp::vision_server {
 
 struct Frame {
@@ -37,6 +39,10 @@ struct SourceOptions {
   bool loop = false;       ///< restart video / image sequence at the end
   std::uint64_t seed = 1;  ///< synthetic noise
   double connect_timeout_s = 10.0;  ///< sim://: wait this long for the simulator's CameraInfo
+  /// sim://: the simulator's token and TLS (--source-auth-token-file, --source-tls-*).
+  std::string sim_auth_token;
+  std::shared_ptr<net::ssl::context> sim_tls;
+  std::string sim_tls_server_name;
 };
 
 /// Opens "synthetic", "video:PATH", "images:GLOB", "camera:INDEX" or "sim://HOST:PORT"

@@ -12,6 +12,7 @@
 #include <string>
 #include <thread>
 
+#include "vgrasp/io/model_inputs.hpp"
 #include "vgrasp/net/server.hpp"
 #include "vgrasp/vision_server/modelling_service.hpp"
 #include "vgrasp/vision/marker_detector.hpp"
@@ -43,7 +44,9 @@ struct VisionServerOptions {
   std::string annotate_dir;              ///< --annotate DIR: every annotate_every-th frame as JPEG, detection drawn
   std::uint64_t annotate_every = 3;
   std::string stereo_calibration_path;   ///< --stereo-calibration: the rig ModelRequests use by default
-  bool modelling = true;                 ///< answer ModelRequest (issue 6)
+  bool modelling = true;                 ///< answer ModelRequest
+  io::ImageLimits model_limits;          ///< what one ModelRequest may ask of the decoder
+  std::size_t model_queue = 2;           ///< ModelRequests waiting, over all clients
 };
 
 /// Draws the detection on `canvas` (BGR): outline, labelled corners, the object frame
