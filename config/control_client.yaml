@@ -70,8 +70,17 @@ safety:                      # the safety layer between behaviour and robot (sec
   min_turn_radius_m: 0.15    # tighter arcs are refused
   pose_freshness_s: 0.4      # no steps while the object pose is older than this
   max_position_sigma_m: 0.10 # ... or more uncertain (1 sigma of the marker position)
-  max_object_jump_m: 0.30    # ... or jumped in W this far between accepted observations
-  jump_settle_observations: 3
+  # ... or seems to move: against each observation of the last motion_window_s, the
+  # displacement beyond motion_noise_sigmas x their combined sigma, over the time between
+  # them, faster than this (defaults for a static object: odometry and gait error only)
+  max_object_speed_m_s: 0.10
+  max_object_turn_rate_deg_s: 30
+  motion_noise_sigmas: 3.0
+  motion_window_s: 1.0
+  jump_settle_observations: 3        # consistent observations needed after such a motion
+  max_clock_lead_s: 0.05     # an observation time ahead of the robot's clock by more is refused
+  min_position_sigma_m: 0.0005       # uncertainties are never taken below these floors
+  min_rotation_sigma_deg: 0.1        # (the detector's own floor is applied first)
   grasp_arm_tolerance_deg: 1.5   # the gripper closes only with the arm this close to the verified grasp
 box:                         # the box carrying the marker (marker on the front face)
   width_m: 0.06

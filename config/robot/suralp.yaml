@@ -15,7 +15,10 @@
 #   [ours]    chosen by vgrasp where the thesis gives none: every X_B0 and X_nT (pelvis to
 #             neck, shoulders and hips; camera mount; gripper length), the whole arm DH
 #             structure (its lengths are Table 3.1's), the theta offsets (q = 0 is the
-#             straight posture), joint velocity limits, CoM height and position.
+#             straight posture), joint velocity and acceleration limits, CoM height and
+#             position. Accelerations (max_acceleration_deg_s2, optional, 0 = not limited)
+#             bound the setpoints the control client's safety layer streams: the arm reaches
+#             its 120 deg/s in 1/3 s, the neck its 180 deg/s in 1/4 s.
 name: SURALP
 gravity_m_s2: 9.81
 
@@ -37,7 +40,7 @@ gripper:                    # range [thesis] Table 3.2 (0..80 mm); velocity [our
   max_m: 0.080
   max_velocity_m_s: 0.05
 
-waist: {min_deg: -40, max_deg: 40, max_velocity_deg_s: 60}   # range [thesis], velocity [ours]
+waist: {min_deg: -40, max_deg: 40, max_velocity_deg_s: 60, max_acceleration_deg_s2: 240}   # range [thesis], velocity and acceleration [ours]
 
 chains:
   neck:
@@ -47,9 +50,9 @@ chains:
     links:
       - {a_m: 0, alpha_deg: 90, d_m: 0, theta_offset_deg: 0}
       - {a_m: 0, alpha_deg: 0, d_m: 0, theta_offset_deg: 0}
-    joints:                 # ranges [thesis] Table 3.2; velocities [ours]
-      - {name: neck_pan, min_deg: -180, max_deg: 180, max_velocity_deg_s: 180}
-      - {name: neck_tilt, min_deg: -24, max_deg: 30, max_velocity_deg_s: 180}
+    joints:                 # ranges [thesis] Table 3.2; velocities and accelerations [ours]
+      - {name: neck_pan, min_deg: -180, max_deg: 180, max_velocity_deg_s: 180, max_acceleration_deg_s2: 720}
+      - {name: neck_tilt, min_deg: -24, max_deg: 30, max_velocity_deg_s: 180, max_acceleration_deg_s2: 720}
     # [ours] camera optical frame C (x right, y down, z forward): 8 cm ahead of and 6 cm
     # above the tilt axis, pitched 30 deg down.
     X_nT: {xyz_m: [0.08, 0.06, 0.0], rpy_deg: [150, -90, 0]}
@@ -68,13 +71,13 @@ chains:
       - {a_m: 0, alpha_deg: -90, d_m: 0, theta_offset_deg: 0}
       - {a_m: 0, alpha_deg: 90, d_m: 0.255, theta_offset_deg: 0}
       - {a_m: 0.10, alpha_deg: 0, d_m: 0, theta_offset_deg: 90}
-    joints:                 # ranges [thesis] Table 3.2; velocities [ours]
-      - {name: r_shoulder_roll1, min_deg: -180, max_deg: 180, max_velocity_deg_s: 120}
-      - {name: r_shoulder_pitch, min_deg: -23, max_deg: 135, max_velocity_deg_s: 120}
-      - {name: r_shoulder_roll2, min_deg: -180, max_deg: 180, max_velocity_deg_s: 120}
-      - {name: r_elbow, min_deg: -49, max_deg: 110, max_velocity_deg_s: 120}
-      - {name: r_wrist_roll, min_deg: -180, max_deg: 180, max_velocity_deg_s: 120}
-      - {name: r_wrist_pitch, min_deg: -16, max_deg: 90, max_velocity_deg_s: 120}
+    joints:                 # ranges [thesis] Table 3.2; velocities and accelerations [ours]
+      - {name: r_shoulder_roll1, min_deg: -180, max_deg: 180, max_velocity_deg_s: 120, max_acceleration_deg_s2: 360}
+      - {name: r_shoulder_pitch, min_deg: -23, max_deg: 135, max_velocity_deg_s: 120, max_acceleration_deg_s2: 360}
+      - {name: r_shoulder_roll2, min_deg: -180, max_deg: 180, max_velocity_deg_s: 120, max_acceleration_deg_s2: 360}
+      - {name: r_elbow, min_deg: -49, max_deg: 110, max_velocity_deg_s: 120, max_acceleration_deg_s2: 360}
+      - {name: r_wrist_roll, min_deg: -180, max_deg: 180, max_velocity_deg_s: 120, max_acceleration_deg_s2: 360}
+      - {name: r_wrist_pitch, min_deg: -16, max_deg: 90, max_velocity_deg_s: 120, max_acceleration_deg_s2: 360}
     X_nT: {xyz_m: [0, 0, 0], rpy_deg: [90, 0, 90]}   # [ours] G: z approach, y finger closing
 
   left_arm:
@@ -88,12 +91,12 @@ chains:
       - {a_m: 0, alpha_deg: 90, d_m: 0.255, theta_offset_deg: 0}
       - {a_m: 0.10, alpha_deg: 0, d_m: 0, theta_offset_deg: 90}
     joints:
-      - {name: l_shoulder_roll1, min_deg: -180, max_deg: 180, max_velocity_deg_s: 120}
-      - {name: l_shoulder_pitch, min_deg: -23, max_deg: 135, max_velocity_deg_s: 120}
-      - {name: l_shoulder_roll2, min_deg: -180, max_deg: 180, max_velocity_deg_s: 120}
-      - {name: l_elbow, min_deg: -49, max_deg: 110, max_velocity_deg_s: 120}
-      - {name: l_wrist_roll, min_deg: -180, max_deg: 180, max_velocity_deg_s: 120}
-      - {name: l_wrist_pitch, min_deg: -16, max_deg: 90, max_velocity_deg_s: 120}
+      - {name: l_shoulder_roll1, min_deg: -180, max_deg: 180, max_velocity_deg_s: 120, max_acceleration_deg_s2: 360}
+      - {name: l_shoulder_pitch, min_deg: -23, max_deg: 135, max_velocity_deg_s: 120, max_acceleration_deg_s2: 360}
+      - {name: l_shoulder_roll2, min_deg: -180, max_deg: 180, max_velocity_deg_s: 120, max_acceleration_deg_s2: 360}
+      - {name: l_elbow, min_deg: -49, max_deg: 110, max_velocity_deg_s: 120, max_acceleration_deg_s2: 360}
+      - {name: l_wrist_roll, min_deg: -180, max_deg: 180, max_velocity_deg_s: 120, max_acceleration_deg_s2: 360}
+      - {name: l_wrist_pitch, min_deg: -16, max_deg: 90, max_velocity_deg_s: 120, max_acceleration_deg_s2: 360}
     X_nT: {xyz_m: [0, 0, 0], rpy_deg: [90, 0, 90]}
 
   right_leg:
@@ -109,13 +112,13 @@ chains:
       - {a_m: 0.270, alpha_deg: 0, d_m: 0, theta_offset_deg: 0}
       - {a_m: 0, alpha_deg: -90, d_m: 0, theta_offset_deg: 0}
       - {a_m: 0.124, alpha_deg: 0, d_m: 0, theta_offset_deg: 0}
-    joints:                 # ranges [thesis] Table 3.2; velocities [ours]
-      - {name: r_hip_yaw, min_deg: -50, max_deg: 90, max_velocity_deg_s: 300}
-      - {name: r_hip_roll, min_deg: -31, max_deg: 23, max_velocity_deg_s: 300}
-      - {name: r_hip_pitch, min_deg: -128, max_deg: 43, max_velocity_deg_s: 300}
-      - {name: r_knee, min_deg: -97, max_deg: 135, max_velocity_deg_s: 300}
-      - {name: r_ankle_pitch, min_deg: -115, max_deg: 23, max_velocity_deg_s: 300}
-      - {name: r_ankle_roll, min_deg: -19, max_deg: 31, max_velocity_deg_s: 300}
+    joints:                 # ranges [thesis] Table 3.2; velocities and accelerations [ours]
+      - {name: r_hip_yaw, min_deg: -50, max_deg: 90, max_velocity_deg_s: 300, max_acceleration_deg_s2: 1500}
+      - {name: r_hip_roll, min_deg: -31, max_deg: 23, max_velocity_deg_s: 300, max_acceleration_deg_s2: 1500}
+      - {name: r_hip_pitch, min_deg: -128, max_deg: 43, max_velocity_deg_s: 300, max_acceleration_deg_s2: 1500}
+      - {name: r_knee, min_deg: -97, max_deg: 135, max_velocity_deg_s: 300, max_acceleration_deg_s2: 1500}
+      - {name: r_ankle_pitch, min_deg: -115, max_deg: 23, max_velocity_deg_s: 300, max_acceleration_deg_s2: 1500}
+      - {name: r_ankle_roll, min_deg: -19, max_deg: 31, max_velocity_deg_s: 300, max_acceleration_deg_s2: 1500}
     X_nT: {xyz_m: [0, 0, 0], rpy_deg: [180, 90, 0]}   # [ours] sole frame F: x forward, z up
 
   left_leg:
@@ -129,10 +132,10 @@ chains:
       - {a_m: 0, alpha_deg: -90, d_m: 0, theta_offset_deg: 0}
       - {a_m: 0.124, alpha_deg: 0, d_m: 0, theta_offset_deg: 0}
     joints:
-      - {name: l_hip_yaw, min_deg: -50, max_deg: 90, max_velocity_deg_s: 300}
-      - {name: l_hip_roll, min_deg: -31, max_deg: 23, max_velocity_deg_s: 300}
-      - {name: l_hip_pitch, min_deg: -128, max_deg: 43, max_velocity_deg_s: 300}
-      - {name: l_knee, min_deg: -97, max_deg: 135, max_velocity_deg_s: 300}
-      - {name: l_ankle_pitch, min_deg: -115, max_deg: 23, max_velocity_deg_s: 300}
-      - {name: l_ankle_roll, min_deg: -19, max_deg: 31, max_velocity_deg_s: 300}
+      - {name: l_hip_yaw, min_deg: -50, max_deg: 90, max_velocity_deg_s: 300, max_acceleration_deg_s2: 1500}
+      - {name: l_hip_roll, min_deg: -31, max_deg: 23, max_velocity_deg_s: 300, max_acceleration_deg_s2: 1500}
+      - {name: l_hip_pitch, min_deg: -128, max_deg: 43, max_velocity_deg_s: 300, max_acceleration_deg_s2: 1500}
+      - {name: l_knee, min_deg: -97, max_deg: 135, max_velocity_deg_s: 300, max_acceleration_deg_s2: 1500}
+      - {name: l_ankle_pitch, min_deg: -115, max_deg: 23, max_velocity_deg_s: 300, max_acceleration_deg_s2: 1500}
+      - {name: l_ankle_roll, min_deg: -19, max_deg: 31, max_velocity_deg_s: 300, max_acceleration_deg_s2: 1500}
     X_nT: {xyz_m: [0, 0, 0], rpy_deg: [180, 90, 0]}

@@ -782,13 +782,14 @@ std::vector<Vec6d> Behaviour::straight_line_path(const Pose& X_from, const Pose&
 }
 
 void observe(Behaviour& behaviour, control::SafetyFilter& safety, const control::RobotDescription& description,
-             const Observation& obs, double position_sigma_m) {
+             const Observation& obs, control::PoseSigma sigma) {
+  if (!safety.check_observation_time(obs.t_s).empty()) return;  // counted and reported by the filter
   const auto rejected_before = behaviour.jumps_rejected();
   behaviour.on_observation(obs);
   if (behaviour.jumps_rejected() != rejected_before) return;
   const RobotState rs = safety.read();
   const Pose X_WO = rs.X_WB * control::object_in_pelvis(description, rs.q_neck[0], rs.q_neck[1], obs.X_CO);
-  safety.note_observation(obs.t_s, X_WO.translation(), position_sigma_m);
+  safety.note_observation(obs.t_s, X_WO, sigma);
 }
 
 }  // namespace vgrasp::control_client

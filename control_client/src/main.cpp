@@ -30,8 +30,7 @@
 #include "vgrasp/control_client/sim_robot.hpp"
 #include "vgrasp/control_client/vision_link.hpp"
 #include "vgrasp/io/robot_description_yaml.hpp"
-#include "vgrasp/io/token_file.hpp"
-#include "vgrasp/net/tls_cli.hpp"
+#include "vgrasp/net/security_cli.hpp"
 #include "vgrasp/proto/convert.hpp"
 
 using namespace vgrasp;
@@ -44,11 +43,14 @@ int main(int argc, char** argv) {
   double duration_s = 0, print_every_s = 0.5;
   bool print_all = false, lockstep = false, exit_when_done = false, status_line = false, quiet_observations = false;
   app.add_option("--server", server, "vision server HOST:PORT")->capture_default_str();
-  std::string token_file;
-  app.add_option("--auth-token-file", token_file, "shared token for a server that requires one (file, chmod 600)");
-  net::TlsFiles tls;
-  net::add_tls_client_flags(app, tls);
+  net::ClientSecurityFlags security, robot_security;
+  net::add_client_security_flags(app, security);
+  net::add_client_security_flags(app, robot_security, "robot-", "--robot sim://");
   app.add_option("--watchdog-ms", watchdog_ms, "no observation for this long -> target LOST")->capture_default_str();
+  int max_clock_lead_ms = 50;
+  app.add_option("--max-clock-lead-ms", max_clock_lead_ms,
+                 "drop observations captured more than this far in this machine's future (after the clock offset)")
+      ->capture_default_str();
   app.add_option("--duration", duration_s, "exit after this many seconds (0 = run until SIGINT/SIGTERM)");
   app.add_option("--print-every", print_every_s, "print one received observation per this many seconds")
       ->capture_default_str();
@@ -104,6 +106,11 @@ int main(int argc, char** argv) {
     if (use_sim) {
       control_client::SimRobotOptions so;
       so.client.server = net::parse_endpoint(robot_kind.substr(6), "--robot sim://");
+      {
+        v1::Hello h;
+        net::apply_client_security(robot_security, so.client, h);
+        so.auth_token = h.auth_token();
+      }
       sim = std::make_unique<control_client::SimRobot>(
           io, so,
           control_client::SimRobot::Handlers{[&](const control_client::RobotState&) {
@@ -171,33 +178,38 @@ int main(int argc, char** argv) {
       }
     };
 
-    // The vision link: observations feed the behaviour (robot clock: the frame's simulator
-    // time when it has one, else the robot's time on arrival).
+    // The vision link: observations feed the behaviour on the robot's clock. In lockstep
+    // the robot's clock is the simulator's, and the frame's simulator time is its capture
+    // time on it; otherwise the robot's time now minus the observation's age, judged on
+    // this machine's clock (the link maps the server's capture time onto it).
     double last_obs_source_time = -1.0;
     control_client::VisionLinkOptions o;
     o.client.server = net::parse_endpoint(server, "--server");
-    if (!token_file.empty()) o.auth_token = io::load_token_file(token_file);
-    o.client.tls = net::client_tls_context_from_flags(tls);
-    o.client.tls_server_name = tls.server_name;
+    {
+      v1::Hello h;
+      net::apply_client_security(security, o.client, h);
+      o.auth_token = h.auth_token();
+    }
     o.watchdog = std::chrono::milliseconds(watchdog_ms);
+    o.max_clock_lead = std::chrono::milliseconds(max_clock_lead_ms);
     auto last_print = std::chrono::steady_clock::time_point{};
     control_client::VisionLink link(
         io, o,
-        {[&](const v1::MarkerObservation& obs) {
+        {[&](const v1::MarkerObservation& obs, const control_client::ObservationTiming& timing) {
            const auto now = std::chrono::steady_clock::now();
            if (!quiet_observations &&
                (print_all || now - last_print >= std::chrono::duration<double>(print_every_s))) {
              last_print = now;
-             const double latency_ms = (net::wall_time_ns() - obs.capture_time_ns()) / 1e6;
              if (status_line && tty) std::cout << "\r\033[K";
-             std::cout << proto::describe(obs) << "  latency " << std::fixed << std::setprecision(1) << latency_ms
-                       << " ms" << std::endl;
+             std::cout << proto::describe(obs) << "  latency " << std::fixed << std::setprecision(1)
+                       << timing.age_s * 1e3 << " ms" << std::endl;
            }
            last_obs_source_time = std::max(last_obs_source_time, obs.source_time_s());
            if (obs.status() == v1::FOUND && obs.has_x_co()) {
-             const double t = obs.source_time_s() > 0 ? obs.source_time_s() : robot.read().t_s;
+             const double t = control_client::capture_robot_time(obs, timing, robot.read().t_s, lockstep);
+             const auto& cam = link.camera_info();
              control_client::observe(behaviour, safety, description, {t, proto::from_proto(obs.x_co()), obs.frame_sequence()},
-                                     proto::position_sigma_m(obs));
+                                     proto::observation_sigma(obs, cam ? cam->fx_px() : 0.0, cam ? cam->fy_px() : 0.0));
            }
            if (try_tick) try_tick();
          },
@@ -211,12 +223,18 @@ int main(int argc, char** argv) {
       stopping = true;
       if (status_line && tty) std::cout << "\n";
       const auto& s = link.stats();
-      log::info("shutting down ({}): {} observations ({} found), {} invalid dropped, {} watchdog trips, {} connections",
-                why, s.observations, s.found, s.invalid, s.watchdog_trips, s.connections);
+      log::info("shutting down ({}): {} observations ({} found), {} invalid dropped, {} future-dated, {} with times "
+                "going backwards, {} watchdog trips, {} connections",
+                why, s.observations, s.found, s.invalid, s.future_dated, s.time_backwards, s.watchdog_trips, s.connections);
+      if (const auto c = link.clock())
+        log::info("clock: the vision server's clock is {:+.3f} ms from ours (round trip {:.3f} ms, {} samples)",
+                  c->peer_minus_local_ns * 1e-6, c->round_trip_ns * 1e-6, c->samples);
       const auto& sc = safety.counters();
       log::info("safety: {} non-finite commands dropped, {} clamped, {} step commands refused, {} stops, {} gripper "
-                "closes refused",
-                sc.rejected_non_finite, sc.clamped, sc.steps_refused, sc.stops, sc.gripper_close_refused);
+                "closes refused, {} arm motions held on a stale pose, {} observations ahead of the robot's clock, {} "
+                "going backwards, {} apparent object motions",
+                sc.rejected_non_finite, sc.clamped, sc.steps_refused, sc.stops, sc.gripper_close_refused, sc.arm_holds,
+                sc.observations_future, sc.observations_backwards, sc.object_motion);
       log::info("behaviour ended in {} ({}); {} steps commanded, {} run-log lines",
                 control_client::to_string(behaviour.state()), behaviour.reason(), behaviour.steps_commanded(),
                 run_log.lines());

@@ -9,7 +9,7 @@ namespace vgrasp::control_client {
 SimRobot::SimRobot(net::asio::io_context& io, SimRobotOptions options, Handlers handlers)
     : options_(std::move(options)),
       handlers_(std::move(handlers)),
-      client_(io, options_.client, net::make_hello(v1::ROLE_CONTROL_CLIENT, options_.name),
+      client_(io, options_.client, net::make_hello(v1::ROLE_CONTROL_CLIENT, options_.name, options_.auth_token),
               net::ReconnectingClient::Handlers{
                   [this](const net::Session::Ptr&) {
                     ++stats_.connections;

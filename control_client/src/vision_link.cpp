@@ -30,9 +30,12 @@ VisionLink::VisionLink(asio::io_context& io, VisionLinkOptions options, Handlers
                   [this](const net::Session::Ptr&) {
                     ++stats_.connections;
                     last_sequence_ = 0;  // a restarted server counts from 1 again
+                    last_capture_ns_ = 0;
+                    last_source_time_s_ = 0.0;
+                    clock_logged_ = false;
                     arm_watchdog();
                   },
-                  [this](const net::Session::Ptr&, const v1::Envelope& e, const std::string&) { handle(e); },
+                  [this](const net::Session::Ptr& s, const v1::Envelope& e, const std::string&) { handle(*s, e); },
                   [this](const std::string& why) {
                     if (state_ == TargetState::kFound) set_state(TargetState::kLost, "vision server disconnected: " + why);
                   },
@@ -50,6 +53,44 @@ void VisionLink::stop() {
 }
 
 bool VisionLink::connected() const { return client_.session() && client_.session()->ready(); }
+
+std::optional<net::ClockEstimate> VisionLink::clock() const {
+  auto s = client_.session();
+  return s ? s->clock() : std::nullopt;
+}
+
+std::string VisionLink::check_times(const net::Session& session, const v1::MarkerObservation& obs,
+                                    ObservationTiming& timing) {
+  const std::int64_t now = net::wall_time_ns();
+  const auto clock = session.clock();
+  timing.clock_estimated = clock.has_value();
+  timing.capture_local_ns = clock ? clock->to_local_ns(obs.capture_time_ns()) : obs.capture_time_ns();
+  timing.age_s = static_cast<double>(now - timing.capture_local_ns) * 1e-9;
+  if (clock && !clock_logged_) {
+    clock_logged_ = true;
+    log::info("clock: the vision server's clock is {:+.3f} ms from ours (round trip {:.3f} ms, {} samples)",
+              clock->peer_minus_local_ns * 1e-6, clock->round_trip_ns * 1e-6, clock->samples);
+  } else if (!clock) {
+    warnings_.warn("no clock offset", "the vision server sends no clock samples (protocol older than 1.4?): its "
+                                      "capture times are taken as this machine's clock");
+  }
+  const std::int64_t lead_limit_ns =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(options_.max_clock_lead).count() +
+      (clock ? clock->error_bound_ns() : 0);
+  if (timing.capture_local_ns - now > lead_limit_ns) {
+    ++stats_.future_dated;
+    return fmt::format("capture time {:.3f} s ahead of this machine's clock (limit {:.3f} s after the clock offset)",
+                       (timing.capture_local_ns - now) * 1e-9, lead_limit_ns * 1e-9);
+  }
+  if (obs.capture_time_ns() < last_capture_ns_ || obs.source_time_s() < last_source_time_s_) {
+    ++stats_.time_backwards;
+    return obs.capture_time_ns() < last_capture_ns_
+               ? fmt::format("capture time {:.3f} s before the previous observation's", (last_capture_ns_ - obs.capture_time_ns()) * 1e-9)
+               : fmt::format("source time {:.3f} s before the previous observation's ({:.3f} s)", obs.source_time_s(),
+                             last_source_time_s_);
+  }
+  return {};
+}
 
 bool VisionLink::send(const v1::Envelope& e) {
   auto s = client_.session();
@@ -80,7 +121,7 @@ void VisionLink::set_state(TargetState s, const std::string& why) {
   if (handlers_.on_target_state) handlers_.on_target_state(from, s, why);
 }
 
-void VisionLink::handle(const v1::Envelope& e) {
+void VisionLink::handle(const net::Session& session, const v1::Envelope& e) {
   switch (e.payload_case()) {
     case v1::Envelope::kMarkerObservation: {
       const auto& obs = e.marker_observation();
@@ -96,7 +137,14 @@ void VisionLink::handle(const v1::Envelope& e) {
                        fmt::format("sequence {} after {}", obs.frame_sequence(), last_sequence_));
         return;
       }
+      ObservationTiming timing;
+      if (const std::string why = check_times(session, obs, timing); !why.empty()) {
+        warnings_.warn("MarkerObservation with a bad time dropped", why);
+        return;
+      }
       last_sequence_ = obs.frame_sequence();
+      last_capture_ns_ = obs.capture_time_ns();
+      last_source_time_s_ = obs.source_time_s();
       ++stats_.observations;
       arm_watchdog();
       if (obs.status() == v1::FOUND) {
@@ -106,7 +154,7 @@ void VisionLink::handle(const v1::Envelope& e) {
         set_state(state_ == TargetState::kWaiting ? TargetState::kWaiting : TargetState::kLost,
                   "vision server: " + obs.lost_reason());
       }
-      if (handlers_.on_observation) handlers_.on_observation(obs);
+      if (handlers_.on_observation) handlers_.on_observation(obs, timing);
       return;
     }
     case v1::Envelope::kCameraInfo: {

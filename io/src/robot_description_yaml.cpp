@@ -39,11 +39,12 @@ struct Reader : detail::YamlReader {
   JointSpec joint(const YAML::Node& n, const std::string& key, bool angular) const {
     JointSpec j;
     if (angular) {
-      only_keys(n, key, {"name", "min_deg", "max_deg", "max_velocity_deg_s"});
+      only_keys(n, key, {"name", "min_deg", "max_deg", "max_velocity_deg_s", "max_acceleration_deg_s2"});
       j.name = n["name"] ? text(n, key, "name") : std::string();
       j.min_rad = deg2rad(number(n, key, "min_deg"));
       j.max_rad = deg2rad(number(n, key, "max_deg"));
       j.max_velocity_rad_s = deg2rad(number(n, key, "max_velocity_deg_s"));
+      if (n["max_acceleration_deg_s2"]) j.max_acceleration_rad_s2 = deg2rad(number(n, key, "max_acceleration_deg_s2"));
     } else {
       only_keys(n, key, {"min_m", "max_m", "max_velocity_m_s"});
       j.min_rad = number(n, key, "min_m");
@@ -113,11 +114,13 @@ RobotDescription parse(const YAML::Node& root, const std::string& source) {
   d.gripper = r.joint(r.child(root, "", "gripper"), "gripper", false);
   d.gripper.name = "gripper";
   const YAML::Node waist = r.child(root, "", "waist");
-  r.only_keys(waist, "waist", {"min_deg", "max_deg", "max_velocity_deg_s"});
+  r.only_keys(waist, "waist", {"min_deg", "max_deg", "max_velocity_deg_s", "max_acceleration_deg_s2"});
   d.waist.name = "waist";
   d.waist.min_rad = deg2rad(r.number(waist, "waist", "min_deg"));
   d.waist.max_rad = deg2rad(r.number(waist, "waist", "max_deg"));
   d.waist.max_velocity_rad_s = deg2rad(r.number(waist, "waist", "max_velocity_deg_s"));
+  if (waist["max_acceleration_deg_s2"])
+    d.waist.max_acceleration_rad_s2 = deg2rad(r.number(waist, "waist", "max_acceleration_deg_s2"));
   const YAML::Node chains = r.child(root, "", "chains");
   r.only_keys(chains, "chains", {"neck", "right_arm", "left_arm", "right_leg", "left_leg"});
   d.neck = r.chain(chains, "neck");
@@ -185,7 +188,8 @@ void save_robot_description(const std::string& path, const RobotDescription& d) 
       << d.gripper.max_velocity_rad_s << YAML::EndMap;
   out << YAML::Key << "waist" << YAML::Value << YAML::BeginMap << YAML::Key << "min_deg" << YAML::Value
       << rad2deg(d.waist.min_rad) << YAML::Key << "max_deg" << YAML::Value << rad2deg(d.waist.max_rad) << YAML::Key
-      << "max_velocity_deg_s" << YAML::Value << rad2deg(d.waist.max_velocity_rad_s) << YAML::EndMap;
+      << "max_velocity_deg_s" << YAML::Value << rad2deg(d.waist.max_velocity_rad_s) << YAML::Key
+      << "max_acceleration_deg_s2" << YAML::Value << rad2deg(d.waist.max_acceleration_rad_s2) << YAML::EndMap;
   out << YAML::Key << "chains" << YAML::Value << YAML::BeginMap;
   for (const DhChain* c : {&d.neck, &d.right_arm, &d.left_arm, &d.right_leg, &d.left_leg}) {
     out << YAML::Key << c->name << YAML::Value << YAML::BeginMap;
@@ -200,7 +204,8 @@ void save_robot_description(const std::string& path, const RobotDescription& d) 
     for (const JointSpec& j : c->joints) {
       out << YAML::Flow << YAML::BeginMap << YAML::Key << "name" << YAML::Value << j.name << YAML::Key << "min_deg"
           << YAML::Value << rad2deg(j.min_rad) << YAML::Key << "max_deg" << YAML::Value << rad2deg(j.max_rad)
-          << YAML::Key << "max_velocity_deg_s" << YAML::Value << rad2deg(j.max_velocity_rad_s) << YAML::EndMap;
+          << YAML::Key << "max_velocity_deg_s" << YAML::Value << rad2deg(j.max_velocity_rad_s) << YAML::Key
+          << "max_acceleration_deg_s2" << YAML::Value << rad2deg(j.max_acceleration_rad_s2) << YAML::EndMap;
     }
     out << YAML::EndSeq;
     emit_pose(out, "X_nT", c->X_nT);

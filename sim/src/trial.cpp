@@ -7,6 +7,7 @@
 #include "vgrasp/control_client/behaviour.hpp"
 #include "vgrasp/proto/convert.hpp"
 #include "vgrasp/vision/marker_detector.hpp"
+#include "vgrasp/vision/pose_lm.hpp"
 #include "vgrasp/vision/projection.hpp"
 
 namespace vgrasp::sim {
@@ -56,7 +57,11 @@ TrialResult run_trial(const control::RobotDescription& description, const TrialS
         world.skip_camera_frame();
         if (visible) {
           ++r.frames_found;
-          control_client::observe(behaviour, safety, description, {world.time(), X_CO, ++sequence}, 0.0);
+          // Exact: the detector's own floor as its uncertainty.
+          const Mat6 floor = vision::square_pose_covariance_floor(X_CO, wc.marker_side_m, camera.fx, camera.fy);
+          control_client::observe(behaviour, safety, description, {world.time(), X_CO, ++sequence},
+                                  {std::sqrt(floor.topLeftCorner<3, 3>().trace()),
+                                   std::sqrt(floor.bottomRightCorner<3, 3>().trace())});
         }
       } else {
         const CameraImage img = world.render_camera();
@@ -71,7 +76,7 @@ TrialResult run_trial(const control::RobotDescription& description, const TrialS
         if (obs.status() == v1::FOUND && proto::validate(obs).empty()) {
           ++r.frames_found;
           control_client::observe(behaviour, safety, description, {img.t_s, proto::from_proto(obs.x_co()), sequence},
-                                  proto::position_sigma_m(obs));
+                                  proto::observation_sigma(obs, camera.fx, camera.fy));
         }
       }
     }

@@ -50,6 +50,13 @@ TEST(ClientConfig, ShippedFileLoadsAndMatchesTheDefaults) {
   EXPECT_EQ(c.search.survey, d.search.survey);
   EXPECT_DOUBLE_EQ(c.search.survey_tilt_speed_rad_s, d.search.survey_tilt_speed_rad_s);
   EXPECT_DOUBLE_EQ(c.safety.max_side_step_m, d.safety.max_side_step_m);
+  EXPECT_DOUBLE_EQ(c.safety.max_object_speed_m_s, d.safety.max_object_speed_m_s);
+  EXPECT_DOUBLE_EQ(c.safety.max_object_turn_rate_rad_s, d.safety.max_object_turn_rate_rad_s);
+  EXPECT_DOUBLE_EQ(c.safety.motion_noise_sigmas, d.safety.motion_noise_sigmas);
+  EXPECT_DOUBLE_EQ(c.safety.motion_window_s, d.safety.motion_window_s);
+  EXPECT_DOUBLE_EQ(c.safety.max_clock_lead_s, d.safety.max_clock_lead_s);
+  EXPECT_DOUBLE_EQ(c.safety.min_position_sigma_m, d.safety.min_position_sigma_m);
+  EXPECT_DOUBLE_EQ(c.safety.min_rotation_sigma_rad, d.safety.min_rotation_sigma_rad);
 }
 
 TEST(ClientConfig, ReadsValuesAndConvertsDegrees) {

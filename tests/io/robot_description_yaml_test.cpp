@@ -44,6 +44,7 @@ void expect_same_chain(const DhChain& a, const DhChain& b) {
     EXPECT_NEAR(a.joints[i].min_rad, b.joints[i].min_rad, 1e-12);
     EXPECT_NEAR(a.joints[i].max_rad, b.joints[i].max_rad, 1e-12);
     EXPECT_NEAR(a.joints[i].max_velocity_rad_s, b.joints[i].max_velocity_rad_s, 1e-12);
+    EXPECT_NEAR(a.joints[i].max_acceleration_rad_s2, b.joints[i].max_acceleration_rad_s2, 1e-12);
   }
 }
 
@@ -55,7 +56,8 @@ void expect_same(const RobotDescription& a, const RobotDescription& b) {
                       {a.com_height_m, b.com_height_m}, {a.gravity_m_s2, b.gravity_m_s2},
                       {a.gripper.min_rad, b.gripper.min_rad}, {a.gripper.max_rad, b.gripper.max_rad},
                       {a.gripper.max_velocity_rad_s, b.gripper.max_velocity_rad_s}, {a.waist.min_rad, b.waist.min_rad},
-                      {a.waist.max_rad, b.waist.max_rad}, {a.waist.max_velocity_rad_s, b.waist.max_velocity_rad_s}}) {
+                      {a.waist.max_rad, b.waist.max_rad}, {a.waist.max_velocity_rad_s, b.waist.max_velocity_rad_s},
+                      {a.waist.max_acceleration_rad_s2, b.waist.max_acceleration_rad_s2}}) {
     EXPECT_NEAR(x, y, 1e-12);
   }
   EXPECT_TRUE(a.p_BCoM.isApprox(b.p_BCoM, 1e-12) || (a.p_BCoM - b.p_BCoM).norm() < 1e-12);

@@ -18,8 +18,8 @@ Pose pose_from_columns(const Vec3& p, const Vec3& x, const Vec3& y, const Vec3& 
   return X;
 }
 
-JointSpec joint(const char* name, double min_deg, double max_deg, double vmax_deg_s) {
-  return JointSpec{name, deg2rad(min_deg), deg2rad(max_deg), deg2rad(vmax_deg_s)};
+JointSpec joint(const char* name, double min_deg, double max_deg, double vmax_deg_s, double amax_deg_s2) {
+  return JointSpec{name, deg2rad(min_deg), deg2rad(max_deg), deg2rad(vmax_deg_s), deg2rad(amax_deg_s2)};
 }
 
 DhLink dh(double a_m, double alpha_deg, double d_m, double theta_offset_deg) {
@@ -66,6 +66,10 @@ void check_chain(const DhChain& c, int expected_joints, std::vector<std::string>
     if (!(j.max_velocity_rad_s > 0.0) || !std::isfinite(j.max_velocity_rad_s)) {
       errors.push_back(jk + ".max_velocity_deg_s: must be > 0, got " +
                        fmt_num(rad2deg(j.max_velocity_rad_s)));
+    }
+    if (!(j.max_acceleration_rad_s2 >= 0.0) || !std::isfinite(j.max_acceleration_rad_s2)) {
+      errors.push_back(jk + ".max_acceleration_deg_s2: must be >= 0 (0 = not limited), got " +
+                       fmt_num(rad2deg(j.max_acceleration_rad_s2)));
     }
   }
 }
@@ -138,7 +142,7 @@ RobotDescription suralp_description() {
   r.neck.name = "neck";
   r.neck.X_B0 = pose_from_columns(Vec3(0.0, 0.0, 0.62), xB, yB, zB);
   r.neck.links = {dh(0, 90, 0, 0), dh(0, 0, 0, 0)};
-  r.neck.joints = {joint("neck_pan", -180, 180, 180), joint("neck_tilt", -24, 30, 180)};
+  r.neck.joints = {joint("neck_pan", -180, 180, 180, 720), joint("neck_tilt", -24, 30, 180, 720)};
   {
     // Optical frame C in frame 2: z_C forward (x2), x_C right (z2), y_C down (-y2),
     // then pitched 30 deg down about the tilt axis, 8 cm ahead and 6 cm above it.
@@ -160,17 +164,17 @@ RobotDescription suralp_description() {
   r.right_arm.X_B0 = pose_from_columns(Vec3(0.0, -0.22, 0.45), -zB, -xB, yB);
   r.right_arm.links = {dh(0, -90, 0, 0),       dh(0, 90, 0, 90), dh(0, 90, L_upper, 90),
                        dh(0, -90, 0, 0),       dh(0, 90, L_lower, 0), dh(L_grip, 0, 0, 90)};
-  r.right_arm.joints = {joint("r_shoulder_roll1", -180, 180, 120), joint("r_shoulder_pitch", -23, 135, 120),
-                        joint("r_shoulder_roll2", -180, 180, 120), joint("r_elbow", -49, 110, 120),
-                        joint("r_wrist_roll", -180, 180, 120),     joint("r_wrist_pitch", -16, 90, 120)};
+  r.right_arm.joints = {joint("r_shoulder_roll1", -180, 180, 120, 360), joint("r_shoulder_pitch", -23, 135, 120, 360),
+                        joint("r_shoulder_roll2", -180, 180, 120, 360), joint("r_elbow", -49, 110, 120, 360),
+                        joint("r_wrist_roll", -180, 180, 120, 360),     joint("r_wrist_pitch", -16, 90, 120, 360)};
   r.right_arm.X_nT = pose_from_columns(Vec3::Zero(), Vec3(0, 1, 0), Vec3(0, 0, 1), Vec3(1, 0, 0));
   r.left_arm = r.right_arm;
   r.left_arm.name = "left_arm";
   r.left_arm.X_B0 = pose_from_columns(Vec3(0.0, 0.22, 0.45), -zB, xB, -yB);
   r.left_arm.links[2].theta_offset_rad = deg2rad(-90);
-  r.left_arm.joints = {joint("l_shoulder_roll1", -180, 180, 120), joint("l_shoulder_pitch", -23, 135, 120),
-                       joint("l_shoulder_roll2", -180, 180, 120), joint("l_elbow", -49, 110, 120),
-                       joint("l_wrist_roll", -180, 180, 120),     joint("l_wrist_pitch", -16, 90, 120)};
+  r.left_arm.joints = {joint("l_shoulder_roll1", -180, 180, 120, 360), joint("l_shoulder_pitch", -23, 135, 120, 360),
+                       joint("l_shoulder_roll2", -180, 180, 120, 360), joint("l_elbow", -49, 110, 120, 360),
+                       joint("l_wrist_roll", -180, 180, 120, 360),     joint("l_wrist_pitch", -16, 90, 120, 360)};
 
   // Legs: Table 3.4 (thesis) with L3 = 280 mm, L4 = 270 mm, L6 = 124 mm; X_B0 and the
   // theta offsets (q = 0 is the straight leg) are ours. Hip pitch, knee and ankle pitch
@@ -179,21 +183,21 @@ RobotDescription suralp_description() {
   r.right_leg.X_B0 = pose_from_columns(Vec3(0.0, -0.10, -0.09), yB, -xB, zB);
   r.right_leg.links = {dh(0, -90, 0, 0), dh(0, 90, 0, 90), dh(0.280, 0, 0, 0),
                        dh(0.270, 0, 0, 0), dh(0, -90, 0, 0), dh(0.124, 0, 0, 0)};
-  r.right_leg.joints = {joint("r_hip_yaw", -50, 90, 300),     joint("r_hip_roll", -31, 23, 300),
-                        joint("r_hip_pitch", -128, 43, 300),  joint("r_knee", -97, 135, 300),
-                        joint("r_ankle_pitch", -115, 23, 300), joint("r_ankle_roll", -19, 31, 300)};
+  r.right_leg.joints = {joint("r_hip_yaw", -50, 90, 300, 1500),     joint("r_hip_roll", -31, 23, 300, 1500),
+                        joint("r_hip_pitch", -128, 43, 300, 1500),  joint("r_knee", -97, 135, 300, 1500),
+                        joint("r_ankle_pitch", -115, 23, 300, 1500), joint("r_ankle_roll", -19, 31, 300, 1500)};
   r.right_leg.X_nT = pose_from_columns(Vec3::Zero(), Vec3(0, 0, -1), Vec3(0, -1, 0), Vec3(-1, 0, 0));
   r.left_leg = r.right_leg;
   r.left_leg.name = "left_leg";
   r.left_leg.X_B0 = pose_from_columns(Vec3(0.0, 0.10, -0.09), -yB, xB, zB);
   r.left_leg.links[1].theta_offset_rad = deg2rad(-90);
   r.left_leg.links[2].theta_offset_rad = deg2rad(180);
-  r.left_leg.joints = {joint("l_hip_yaw", -50, 90, 300),     joint("l_hip_roll", -31, 23, 300),
-                       joint("l_hip_pitch", -128, 43, 300),  joint("l_knee", -97, 135, 300),
-                       joint("l_ankle_pitch", -115, 23, 300), joint("l_ankle_roll", -19, 31, 300)};
+  r.left_leg.joints = {joint("l_hip_yaw", -50, 90, 300, 1500),     joint("l_hip_roll", -31, 23, 300, 1500),
+                       joint("l_hip_pitch", -128, 43, 300, 1500),  joint("l_knee", -97, 135, 300, 1500),
+                       joint("l_ankle_pitch", -115, 23, 300, 1500), joint("l_ankle_roll", -19, 31, 300, 1500)};
 
   r.gripper = JointSpec{"gripper", 0.0, 0.080, 0.05};
-  r.waist = joint("waist", -40, 40, 60);
+  r.waist = joint("waist", -40, 40, 60, 240);
   return r;
 }
 

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include <Eigen/Geometry>
+
 namespace vgrasp::control {
 namespace {
 
@@ -17,6 +19,16 @@ std::string fmt3(double x) {
   return b;
 }
 
+template <int N>
+Eigen::Matrix<double, N, 1> limits(const std::vector<JointSpec>& joints, bool acceleration) {
+  Eigen::Matrix<double, N, 1> v;
+  for (int i = 0; i < N; ++i) {
+    const JointSpec& j = joints.at(static_cast<std::size_t>(i));
+    v[i] = acceleration ? j.max_acceleration_rad_s2 : j.max_velocity_rad_s;
+  }
+  return v;
+}
+
 }  // namespace
 
 std::string SafetyLimits::validate() const {
@@ -27,14 +39,25 @@ std::string SafetyLimits::validate() const {
   if (!(min_turn_radius_m >= 0)) return "min_turn_radius_m: expected >= 0";
   if (!(pose_freshness_s > 0)) return "pose_freshness_s: expected > 0";
   if (!(max_position_sigma_m > 0)) return "max_position_sigma_m: expected > 0";
-  if (!(max_object_jump_m > 0)) return "max_object_jump_m: expected > 0";
+  if (!(max_object_speed_m_s > 0)) return "max_object_speed_m_s: expected > 0";
+  if (!(max_object_turn_rate_rad_s > 0)) return "max_object_turn_rate_rad_s: expected > 0";
+  if (!(motion_noise_sigmas >= 0 && motion_noise_sigmas <= 10)) return "motion_noise_sigmas: expected 0..10";
+  if (!(motion_window_s > 0 && motion_window_s <= 10)) return "motion_window_s: expected (0, 10] s";
   if (jump_settle_observations < 1) return "jump_settle_observations: expected >= 1";
+  if (!(max_clock_lead_s >= 0 && max_clock_lead_s <= 1)) return "max_clock_lead_s: expected 0..1 s";
+  if (!(min_position_sigma_m >= 0 && min_position_sigma_m < max_position_sigma_m))
+    return "min_position_sigma_m: expected 0 <= value < max_position_sigma_m";
+  if (!(min_rotation_sigma_rad >= 0 && min_rotation_sigma_rad < 0.5)) return "min_rotation_sigma_rad: expected 0..0.5";
   if (!(grasp_arm_tolerance_rad > 0)) return "grasp_arm_tolerance_rad: expected > 0";
   return {};
 }
 
 SafetyFilter::SafetyFilter(RobotInterface& robot, const RobotDescription& description, SafetyLimits limits)
-    : robot_(robot), desc_(description), lim_(limits) {
+    : robot_(robot),
+      desc_(description),
+      lim_(limits),
+      neck_(control::limits<2>(description.neck.joints, false), control::limits<2>(description.neck.joints, true)),
+      arm_(control::limits<6>(description.right_arm.joints, false), control::limits<6>(description.right_arm.joints, true)) {
   if (const std::string e = lim_.validate(); !e.empty()) throw std::invalid_argument("SafetyLimits." + e);
 }
 
@@ -56,17 +79,35 @@ void SafetyFilter::command_neck(const Vec2& q, const Vec2& qd) {
     ++counters_.rejected_non_finite;
     return event("non_finite", "neck command with a non-finite value dropped");
   }
-  Vec2 qc = q, qdc = qd;
+  Vec2 qc = q;
   for (int i = 0; i < 2; ++i) {
     const JointSpec& j = desc_.neck.joints.at(static_cast<size_t>(i));
     qc[i] = std::clamp(q[i], j.min_rad + lim_.joint_margin_rad, j.max_rad - lim_.joint_margin_rad);
-    qdc[i] = std::clamp(qd[i], -j.max_velocity_rad_s, j.max_velocity_rad_s);
   }
-  if (qc != q || qdc != qd) {
+  if (qc != q) {
     ++counters_.clamped;
-    event("clamped", "neck command clamped to the joint position/velocity limits");
+    event("clamped", "neck command clamped to the joint limits");
   }
-  robot_.command_neck(qc, qdc);
+  const RobotState rs = robot_.read();
+  // Start from where the neck is (also when it is somewhere else than the last setpoint
+  // at rest: a restarted robot).
+  if (!neck_.started() || (neck_.at_target() && (rs.q_neck - neck_.setpoint()).cwiseAbs().maxCoeff() > 0.05))
+    neck_.reset(rs.q_neck, rs.t_s);
+  neck_.set_target(qc);
+  neck_.advance(rs.t_s);
+  forward_neck();
+}
+
+void SafetyFilter::forward_neck() {
+  // The setpoint and the speed it moves at (the feed-forward), both within the limits.
+  if (neck_.setpoint() == neck_sent_ && neck_.velocity() == neck_qd_sent_) return;
+  neck_sent_ = neck_.setpoint();
+  neck_qd_sent_ = neck_.velocity();
+  robot_.command_neck(neck_sent_, neck_qd_sent_);
+}
+
+bool SafetyFilter::pose_fresh(double t_s) const {
+  return last_obs_t_ && t_s - *last_obs_t_ <= lim_.pose_freshness_s;
 }
 
 void SafetyFilter::command_arm(const Vec6d& q) {
@@ -83,7 +124,42 @@ void SafetyFilter::command_arm(const Vec6d& q) {
     ++counters_.clamped;
     event("clamped", "arm command clamped to the joint limits");
   }
-  robot_.command_arm(qc);
+  const RobotState rs = robot_.read();
+  if (!arm_.started() || (arm_.at_target() && (rs.q_arm - arm_.setpoint()).cwiseAbs().maxCoeff() > 0.05))
+    arm_.reset(rs.q_arm, rs.t_s);
+  arm_request_ = qc;
+  update_arm(rs.t_s);
+}
+
+void SafetyFilter::update_arm(double t_s) {
+  if (!arm_request_ || !arm_.started()) return;
+  // Toward the verified grasp only on a fresh pose: otherwise the arm brakes and waits
+  // (and goes on when a fresh observation comes).
+  bool hold = false;
+  if (verified_grasp_ && !pose_fresh(t_s)) {
+    const double now = (arm_.setpoint() - *verified_grasp_).cwiseAbs().maxCoeff();
+    const double then = (*arm_request_ - *verified_grasp_).cwiseAbs().maxCoeff();
+    hold = then < now - 1e-3;
+  }
+  if (hold && !arm_holding_) {
+    ++counters_.arm_holds;
+    event("arm_stale", "arm motion toward the grasp held: " +
+                           (last_obs_t_ ? "object pose " + fmt3(t_s - *last_obs_t_) + " s old"
+                                        : std::string("no object observation")) +
+                           " (limit " + fmt3(lim_.pose_freshness_s) + " s)");
+    arm_.brake();
+  } else if (!hold) {
+    arm_.set_target(*arm_request_);
+  }
+  arm_holding_ = hold;
+  arm_.advance(t_s);
+  forward_arm();
+}
+
+void SafetyFilter::forward_arm() {
+  if (arm_.setpoint() == arm_sent_) return;
+  arm_sent_ = arm_.setpoint();
+  robot_.command_arm(arm_sent_);
 }
 
 void SafetyFilter::note_verified_grasp(const Vec6d& q_arm, double preshape_opening_m) {
@@ -128,7 +204,8 @@ std::string SafetyFilter::walking_blocked_reason(double t_s) const {
     return "object pose " + fmt3(t_s - *last_obs_t_) + " s old (limit " + fmt3(lim_.pose_freshness_s) + " s)";
   if (last_sigma_ > lim_.max_position_sigma_m)
     return "object position uncertainty " + fmt3(last_sigma_) + " m (limit " + fmt3(lim_.max_position_sigma_m) + " m)";
-  if (settle_left_ > 0) return "object jumped; " + std::to_string(settle_left_) + " consistent observations still needed";
+  if (settle_left_ > 0)
+    return "object seemed to move; " + std::to_string(settle_left_) + " consistent observations still needed";
   return {};
 }
 
@@ -161,25 +238,84 @@ void SafetyFilter::command_steps(const std::vector<StepCommand>& steps) {
   robot_.command_steps(steps);
 }
 
-void SafetyFilter::note_observation(double t_s, const Vec3& p_W, double sigma_m) {
-  if (!std::isfinite(t_s) || !p_W.allFinite() || !std::isfinite(sigma_m) || sigma_m < 0) {
+std::string SafetyFilter::check_observation_time(double t_s) {
+  if (!std::isfinite(t_s)) {
+    ++counters_.observations_rejected;
+    event("non_finite", "observation with a non-finite time ignored");
+    return "non-finite time";
+  }
+  const double now = robot_.read().t_s;
+  if (t_s > now + lim_.max_clock_lead_s) {
+    ++counters_.observations_future;
+    const std::string why = "observation time " + fmt3(t_s) + " s is " + fmt3(t_s - now) +
+                            " s ahead of the robot's clock (limit " + fmt3(lim_.max_clock_lead_s) + " s)";
+    event("observation_future", why + ": ignored");
+    return why;
+  }
+  if (last_obs_t_ && t_s < *last_obs_t_) {
+    ++counters_.observations_backwards;
+    const std::string why = "observation time " + fmt3(t_s) + " s is before the newest accepted one (" +
+                            fmt3(*last_obs_t_) + " s)";
+    event("observation_backwards", why + ": ignored");
+    return why;
+  }
+  return {};
+}
+
+std::string SafetyFilter::motion_problem(const Accepted& n) const {
+  for (const Accepted& r : window_) {
+    const double dt = n.t_s - r.t_s;
+    const double moved = (n.X_WO.translation() - r.X_WO.translation()).norm();
+    const double allow = lim_.motion_noise_sigmas * std::hypot(n.sigma.position_m, r.sigma.position_m);
+    const double turned = Eigen::AngleAxisd(r.X_WO.linear().transpose() * n.X_WO.linear()).angle();
+    const double allow_r = lim_.motion_noise_sigmas * std::hypot(n.sigma.rotation_rad, r.sigma.rotation_rad);
+    const double speed = moved <= allow ? 0.0 : dt > 1e-9 ? (moved - allow) / dt : HUGE_VAL;
+    const double rate = turned <= allow_r ? 0.0 : dt > 1e-9 ? (turned - allow_r) / dt : HUGE_VAL;
+    if (speed > lim_.max_object_speed_m_s)
+      return "object moved " + fmt3(moved) + " m in " + fmt3(dt) + " s (" + fmt3(speed) + " m/s beyond a noise allowance of " +
+             fmt3(allow) + " m; limit " + fmt3(lim_.max_object_speed_m_s) + " m/s)";
+    if (rate > lim_.max_object_turn_rate_rad_s)
+      return "object turned " + fmt3(turned) + " rad in " + fmt3(dt) + " s (" + fmt3(rate) +
+             " rad/s beyond a noise allowance of " + fmt3(allow_r) + " rad; limit " +
+             fmt3(lim_.max_object_turn_rate_rad_s) + " rad/s)";
+  }
+  return {};
+}
+
+void SafetyFilter::note_observation(double t_s, const Pose& X_WO, PoseSigma sigma) {
+  if (!X_WO.matrix().allFinite() || !std::isfinite(sigma.position_m) || !std::isfinite(sigma.rotation_rad) ||
+      sigma.position_m < 0 || sigma.rotation_rad < 0) {
     ++counters_.observations_rejected;
     return event("non_finite", "observation with a non-finite value ignored");
   }
-  if (last_p_W_ && (p_W - *last_p_W_).norm() > lim_.max_object_jump_m) {
+  if (!check_observation_time(t_s).empty()) return;
+  sigma.position_m = std::max(sigma.position_m, lim_.min_position_sigma_m);
+  sigma.rotation_rad = std::max(sigma.rotation_rad, lim_.min_rotation_sigma_rad);
+  const Accepted n{t_s, X_WO, sigma};
+  while (!window_.empty() && t_s - window_.front().t_s > lim_.motion_window_s) window_.pop_front();
+  if (const std::string why = motion_problem(n); !why.empty()) {
+    ++counters_.object_motion;
     settle_left_ = lim_.jump_settle_observations;
-    stop("object_jump", "object moved " + fmt3((p_W - *last_p_W_).norm()) + " m between observations (limit " +
-                            fmt3(lim_.max_object_jump_m) + " m)");
+    window_.clear();  // judge what follows against where the object is now
+    stop("object_motion", why);
   } else if (settle_left_ > 0) {
     --settle_left_;
   }
-  last_p_W_ = p_W;
-  last_obs_t_ = last_obs_t_ ? std::max(*last_obs_t_, t_s) : t_s;
-  last_sigma_ = sigma_m;
-  if (sigma_m > lim_.max_position_sigma_m) stop("uncertain", walking_blocked_reason(t_s));
+  window_.push_back(n);
+  last_obs_t_ = t_s;
+  last_sigma_ = sigma.position_m;
+  if (sigma.position_m > lim_.max_position_sigma_m) stop("uncertain", walking_blocked_reason(t_s));
 }
 
 void SafetyFilter::check(double t_s) {
+  if (neck_.started() && !neck_.at_target()) {
+    neck_.advance(t_s);
+    forward_neck();
+  } else if (neck_.started() && (neck_.velocity().array() != 0.0).any()) {
+    neck_.advance(t_s);  // came to rest: send the zero feed-forward once
+    forward_neck();
+  }
+  update_arm(t_s);
   if (!last_obs_t_ || t_s - *last_obs_t_ <= lim_.pose_freshness_s) return;
   const RobotState rs = robot_.read();
   if (rs.steps_queued > 0) stop("stale", walking_blocked_reason(t_s));

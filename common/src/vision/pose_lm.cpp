@@ -150,4 +150,18 @@ PoseLmResult estimate_square_pose(const std::array<Vec2, 4>& corners_n, double s
   return out;
 }
 
+Mat6 square_pose_covariance_floor(const Pose& X_CO, double side_m, double fx, double fy, double sigma_floor_px) {
+  const auto pts_O = marker_corners_O(side_m);
+  std::array<Vec2, 4> corners_n;
+  for (int i = 0; i < 4; ++i) {
+    const Vec3 p = X_CO * pts_O[static_cast<std::size_t>(i)];
+    corners_n[static_cast<std::size_t>(i)] = Vec2(p.x() / p.z(), p.y() / p.z());
+  }
+  Eigen::Matrix<double, 8, 1> r;
+  Eigen::Matrix<double, 8, 6> J;
+  pose_residuals_jacobian(pts_O, corners_n, fx, fy, X_CO, r, &J);
+  Eigen::FullPivLU<Mat6> lu(J.transpose() * J);
+  return lu.isInvertible() ? Mat6(sigma_floor_px * sigma_floor_px * lu.inverse()) : Mat6(Mat6::Identity() * 1e6);
+}
+
 }  // namespace vgrasp::vision

@@ -29,6 +29,7 @@ struct JointSpec {
   double min_rad = 0.0;
   double max_rad = 0.0;
   double max_velocity_rad_s = 0.0;
+  double max_acceleration_rad_s2 = 0.0;  ///< 0 = not limited (the safety layer's setpoint limits)
 };
 
 struct DhChain {

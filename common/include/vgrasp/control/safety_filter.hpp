@@ -1,33 +1,48 @@
 #pragma once
-// The safety layer between the behaviour and the robot (issue 7): a
-// RobotInterface that forwards to the real one only what is safe, whatever
-// the behaviour (or a bug in it, or a forged pose upstream) asks for.
+// The safety layer between the behaviour and the robot: a RobotInterface that
+// forwards to the real one only what is safe, whatever the behaviour (or a bug in
+// it, or a forged pose upstream) asks for.
 //  * Every command: a non-finite number anywhere rejects the whole command
 //    (nothing is forwarded; the robot keeps its previous targets).
-//  * Neck, arm: positions clamped into the joint limits (minus a margin),
-//    neck feed-forward velocities clamped to the joint velocity limits.
+//  * Neck, arm: targets clamped into the joint limits (minus a margin), then
+//    streamed as setpoints limited in joint speed and acceleration (the robot
+//    description's limits; setpoint_limiter.hpp): check(t) moves them on each tick.
+//    An arm target nearer the verified grasp than the arm is now is held while the
+//    object pose is older than pose_freshness_s: no reaching on a stale pose.
 //  * Gripper: opening clamped to its range; closing (a target below the
 //    current opening) only down to the pre-shape opening of a grasp the
 //    behaviour declared verified (note_verified_grasp), and below that only
 //    with the arm within `grasp_arm_tolerance_rad` of that grasp's joints —
 //    otherwise the gripper holds.
 //  * Walking: steps longer than max_step_length_m (backwards: max_back_step_m),
-//    more than max_side_step_m sideways or tighter than min_turn_radius_m are refused; steps are refused and walking is stopped
-//    (the step in progress finishes — the robot's own rule) while the last
-//    object observation is older than pose_freshness_s, its position
-//    uncertainty exceeds max_position_sigma_m, or the object jumped in the
-//    world frame by more than max_object_jump_m between observations (a
-//    jump needs `jump_settle_observations` consistent observations before
-//    steps are accepted again). check(t) applies the freshness rule while
-//    the robot walks a queue with no new command.
+//    more than max_side_step_m sideways or tighter than min_turn_radius_m are
+//    refused; steps are refused and walking is stopped (the step in progress
+//    finishes — the robot's own rule) while the object pose is older than
+//    pose_freshness_s, its position uncertainty exceeds max_position_sigma_m, or
+//    the object seems to move: against every accepted observation of the last
+//    motion_window_s, the displacement beyond motion_noise_sigmas × the two
+//    observations' combined σ, divided by the time between them, exceeds
+//    max_object_speed_m_s (or the rotation, max_object_turn_rate_rad_s). The
+//    defaults are for a static object (the thesis's box); a moving target needs its
+//    own. After such a motion `jump_settle_observations` consistent observations
+//    are needed before steps are accepted again.
+//  * Observation times (robot clock): one ahead of the robot's time by more than
+//    max_clock_lead_s, or older than the newest accepted, is rejected, so a forged
+//    time can neither keep a pose fresh nor reset the motion check.
+//  * Uncertainties are floored at min_position_sigma_m / min_rotation_sigma_rad: a
+//    pose that claims zero covariance is not taken as perfectly certain (the
+//    detector's own floor, vision::pose_sigma_floor, is applied by the caller).
 // Every refusal is counted and reported through on_event (kind, detail), so
 // the caller can log once per kind. Pure logic, no I/O.
+#include <cmath>
 #include <cstdint>
+#include <deque>
 #include <functional>
 #include <optional>
 #include <string>
 
 #include "vgrasp/control/robot_model.hpp"
+#include "vgrasp/control/setpoint_limiter.hpp"
 
 namespace vgrasp::control {
 
@@ -39,8 +54,14 @@ struct SafetyLimits {
   double min_turn_radius_m = 0.15;
   double pose_freshness_s = 0.4;
   double max_position_sigma_m = 0.10;
-  double max_object_jump_m = 0.30;
+  double max_object_speed_m_s = 0.10;        ///< static object: odometry and gait error only
+  double max_object_turn_rate_rad_s = 30.0 * M_PI / 180.0;
+  double motion_noise_sigmas = 3.0;          ///< displacement within this many σ is noise
+  double motion_window_s = 1.0;
   int jump_settle_observations = 3;
+  double max_clock_lead_s = 0.05;            ///< observation time ahead of the robot's
+  double min_position_sigma_m = 0.0005;
+  double min_rotation_sigma_rad = 0.1 * M_PI / 180.0;
   double grasp_arm_tolerance_rad = 0.026;  ///< 1.5°
   /// Empty when usable, else the field at fault.
   std::string validate() const;
@@ -53,6 +74,16 @@ struct SafetyCounters {
   std::uint64_t stops = 0;                ///< stop_walking issued by the filter itself
   std::uint64_t gripper_close_refused = 0;
   std::uint64_t observations_rejected = 0;  ///< non-finite observations
+  std::uint64_t observations_future = 0;    ///< time ahead of the robot's clock
+  std::uint64_t observations_backwards = 0; ///< time before the newest accepted
+  std::uint64_t object_motion = 0;          ///< the object seemed to move too fast
+  std::uint64_t arm_holds = 0;              ///< arm commands toward the grasp held (stale pose)
+};
+
+/// 1-σ uncertainty of an observed pose.
+struct PoseSigma {
+  double position_m = 0.0;
+  double rotation_rad = 0.0;
 };
 
 class SafetyFilter final : public RobotInterface {
@@ -61,6 +92,8 @@ class SafetyFilter final : public RobotInterface {
   SafetyFilter(RobotInterface& robot, const RobotDescription& description, SafetyLimits limits = {});
 
   RobotState read() const override { return robot_.read(); }
+  /// Neck and arm targets go through the speed/acceleration limits: the robot receives
+  /// setpoints moving toward them, advanced by each check().
   void command_neck(const Vec2& q, const Vec2& qd) override;
   void command_arm(const Vec6d& q) override;
   void command_gripper(double opening_m) override;
@@ -68,12 +101,17 @@ class SafetyFilter final : public RobotInterface {
   void stop_walking() override { robot_.stop_walking(); }
   void note_verified_grasp(const Vec6d& q_arm, double preshape_opening_m) override;
 
-  /// An object observation the behaviour is acting on: robot time of the
-  /// frame, the object's position in the world (odometry) frame, and its
-  /// 1-σ position uncertainty (metres; 0 when unknown).
-  void note_observation(double t_s, const Vec3& p_W_object, double position_sigma_m);
-  /// Periodic check (each control tick at robot time t_s): stops walking
-  /// when the pose went stale while steps are queued or in progress.
+  /// Empty when an observation captured at robot time `t_s` may be used now, else why
+  /// not (counted and reported: ahead of the robot's clock, or older than the newest
+  /// accepted one). note_observation checks the same.
+  std::string check_observation_time(double t_s);
+  /// An object observation the behaviour is acting on: robot time of the frame, the
+  /// object's pose in the world (odometry) frame and its 1-σ uncertainty (0 when
+  /// unknown: the floors apply).
+  void note_observation(double t_s, const Pose& X_W_object, PoseSigma sigma);
+  /// Periodic check (each control tick at robot time t_s): moves the neck and arm
+  /// setpoints on, and stops walking when the pose went stale while steps are queued or
+  /// in progress.
   void check(double t_s);
 
   const SafetyCounters& counters() const { return counters_; }
@@ -90,10 +128,30 @@ class SafetyFilter final : public RobotInterface {
   SafetyCounters counters_;
   std::optional<Vec6d> verified_grasp_;
   double preshape_opening_m_ = 0;
+  struct Accepted {
+    double t_s;
+    Pose X_WO;
+    PoseSigma sigma;
+  };
+  /// Empty when `n` is consistent with every observation in the window, else why not.
+  std::string motion_problem(const Accepted& n) const;
+  void forward_neck();
+  /// Moves the arm's setpoint on toward the requested target, or brakes while the request
+  /// leads toward the verified grasp and the pose is stale.
+  void update_arm(double t_s);
+  void forward_arm();
+  bool pose_fresh(double t_s) const;
+
   std::optional<double> last_obs_t_;
   double last_sigma_ = 0;
-  std::optional<Vec3> last_p_W_;
-  int settle_left_ = 0;  ///< observations still needed after a jump
+  std::deque<Accepted> window_;
+  int settle_left_ = 0;  ///< observations still needed after the object seemed to move
+  SetpointLimiter<2> neck_;
+  SetpointLimiter<6> arm_;
+  Vec2 neck_sent_ = Vec2::Constant(std::nan("")), neck_qd_sent_ = Vec2::Zero();
+  Vec6d arm_sent_ = Vec6d::Constant(std::nan(""));
+  std::optional<Vec6d> arm_request_;  ///< the behaviour's target (clamped)
+  bool arm_holding_ = false;
 };
 
 }  // namespace vgrasp::control

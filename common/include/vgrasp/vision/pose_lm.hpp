@@ -47,6 +47,13 @@ void pose_residuals_jacobian(const std::array<Vec3, 4>& points_O, const std::arr
                              double fy, const Pose& X_CO, Eigen::Matrix<double, 8, 1>& r,
                              Eigen::Matrix<double, 8, 6>* J);
 
+/// The smallest covariance estimate_square_pose reports for a square of side `side_m`
+/// seen at X_CO: its four corners exact, the residual sigma at its floor
+/// (`sigma_floor_px`): floor²·(JᵀJ)⁻¹ over [t; δω]. A consumer that receives a smaller
+/// covariance than this can treat it as impossible for this detector.
+Mat6 square_pose_covariance_floor(const Pose& X_CO, double side_m, double fx, double fy,
+                                  double sigma_floor_px = PoseLmOptions{}.sigma_floor_px);
+
 /// Full pose estimate of a square of side `side_m` from undistorted normalised corners.
 PoseLmResult estimate_square_pose(const std::array<Vec2, 4>& corners_n, double side_m, double fx, double fy,
                                   const std::optional<Pose>& prior_X_CO, const PoseLmOptions& opt = {});

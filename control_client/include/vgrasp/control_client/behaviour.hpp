@@ -47,7 +47,7 @@ bool is_final(BehaviourState s);
 
 /// One valid FOUND observation of the marker.
 struct Observation {
-  double t_s = 0.0;              ///< on the robot clock (RobotState::t_s) when it was received
+  double t_s = 0.0;              ///< capture time on the robot clock (RobotState::t_s)
   Pose X_CO = Pose::Identity();  ///< marker in the camera optical frame
   std::uint64_t sequence = 0;
 };
@@ -199,9 +199,11 @@ class Behaviour {
 };
 
 /// Hands an observation to the behaviour and, when the behaviour accepted it (not
-/// rejected by its jump gate), to the safety layer with the object's position in W
-/// (odometry and neck from `robot`, the filter itself) and its 1-σ uncertainty.
+/// rejected by its jump gate), to the safety layer with the object's pose in W
+/// (odometry and neck from `robot`, the filter itself) and its 1-σ uncertainty. An
+/// observation whose time the safety layer refuses (ahead of the robot's clock, or
+/// older than the newest accepted) reaches neither.
 void observe(Behaviour& behaviour, control::SafetyFilter& safety, const control::RobotDescription& description,
-             const Observation& obs, double position_sigma_m);
+             const Observation& obs, control::PoseSigma sigma);
 
 }  // namespace vgrasp::control_client

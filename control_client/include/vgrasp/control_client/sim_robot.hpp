@@ -20,6 +20,7 @@ namespace vgrasp::control_client {
 struct SimRobotOptions {
   net::ClientOptions client;
   std::string name = "control_client";
+  std::string auth_token;  ///< sent in Hello when the simulator requires one
 };
 
 struct SimRobotStats {

@@ -3,6 +3,12 @@
 // that validates every MarkerObservation before anyone sees it (invalid ones are
 // counted, logged once per kind and dropped) and runs a watchdog: no valid
 // observation for `watchdog` → the target is LOST ("watchdog"), logged once.
+// Times: the server's capture time is mapped onto this machine's clock with the
+// session's clock-offset estimate (clock_sync.hpp, from the Hello/Heartbeat echoes);
+// an observation captured more than `max_clock_lead` (plus the estimate's error
+// bound, half the round trip) in this machine's future, or whose capture or source
+// time goes backwards within a session, is dropped like any invalid one. Every
+// observation handed on carries its age on arrival, judged on this machine's clock.
 
 #include <chrono>
 #include <cstdint>
@@ -23,6 +29,7 @@ const char* to_string(TargetState s);
 struct VisionLinkOptions {
   net::ClientOptions client;
   std::chrono::milliseconds watchdog{500};
+  std::chrono::milliseconds max_clock_lead{50};
   std::string name = "control_client";
   std::string auth_token;  ///< sent in Hello when the server requires one
 };
@@ -32,14 +39,32 @@ struct VisionLinkStats {
   std::uint64_t found = 0;
   std::uint64_t invalid = 0;             ///< dropped by validation
   std::uint64_t out_of_order = 0;        ///< dropped: sequence not increasing
+  std::uint64_t future_dated = 0;        ///< dropped: captured in this machine's future
+  std::uint64_t time_backwards = 0;      ///< dropped: capture or source time went backwards
   std::uint64_t watchdog_trips = 0;
   std::uint64_t connections = 0;
 };
 
+/// When an observation was captured, on this machine's clock.
+struct ObservationTiming {
+  std::int64_t capture_local_ns = 0;  ///< the server's capture time mapped onto this clock
+  double age_s = 0.0;                 ///< now − capture, on arrival
+  bool clock_estimated = false;       ///< false: the server sent no clock samples (assumed in step)
+};
+
+/// An observation's capture time on the robot's clock (RobotState::t_s). In lockstep the
+/// simulator's clock is the robot's, and the frame's source time is when it was
+/// captured on it; otherwise the robot's time now minus the observation's age, which
+/// the link judged on this machine's clock.
+inline double capture_robot_time(const v1::MarkerObservation& obs, const ObservationTiming& timing, double robot_now_s,
+                                 bool lockstep) {
+  return lockstep ? obs.source_time_s() : robot_now_s - timing.age_s;
+}
+
 class VisionLink {
  public:
   struct Handlers {
-    std::function<void(const v1::MarkerObservation&)> on_observation;  ///< valid ones only
+    std::function<void(const v1::MarkerObservation&, const ObservationTiming&)> on_observation;  ///< valid ones only
     std::function<void(const v1::CameraInfo&)> on_camera_info;
     std::function<void(TargetState from, TargetState to, const std::string& why)> on_target_state;
     std::function<void(const v1::Envelope&)> on_other;  ///< Ack, Error, ...
@@ -55,9 +80,14 @@ class VisionLink {
   const VisionLinkStats& stats() const { return stats_; }
   const std::optional<v1::CameraInfo>& camera_info() const { return camera_info_; }
   bool connected() const;
+  /// The vision server's clock against ours on the current session (nullopt before the
+  /// first echo, or from a server older than protocol 1.4).
+  std::optional<net::ClockEstimate> clock() const;
 
  private:
-  void handle(const v1::Envelope& e);
+  void handle(const net::Session& session, const v1::Envelope& e);
+  /// Empty when the observation's times are acceptable, else why not (and counted).
+  std::string check_times(const net::Session& session, const v1::MarkerObservation& obs, ObservationTiming& timing);
   void set_state(TargetState s, const std::string& why);
   void arm_watchdog();
 
@@ -68,6 +98,9 @@ class VisionLink {
   asio::steady_timer watchdog_;
   TargetState state_ = TargetState::kWaiting;
   std::uint64_t last_sequence_ = 0;
+  std::int64_t last_capture_ns_ = 0;
+  double last_source_time_s_ = 0.0;
+  bool clock_logged_ = false;
   std::optional<v1::CameraInfo> camera_info_;
   VisionLinkStats stats_;
   log::CountedWarnings warnings_;
