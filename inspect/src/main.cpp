@@ -21,9 +21,8 @@
 #include "vgrasp/inspect/recording.hpp"
 #include "vgrasp/io/log.hpp"
 #include "vgrasp/io/operator_script_yaml.hpp"
-#include "vgrasp/io/token_file.hpp"
 #include "vgrasp/net/client.hpp"
-#include "vgrasp/net/tls_cli.hpp"
+#include "vgrasp/net/security_cli.hpp"
 #include "vgrasp/proto/convert.hpp"
 
 using namespace vgrasp;
@@ -33,8 +32,7 @@ namespace {
 
 struct Common {
   std::string server = "127.0.0.1:7450";
-  std::string auth_token;
-  net::TlsFiles tls;
+  net::ClientSecurityFlags security;
   std::string log_level = "warn";
   double duration_s = 0;
   std::uint64_t count = 0;
@@ -42,7 +40,8 @@ struct Common {
 };
 
 // Runs a client until the duration/count is reached, the server goes away, or a signal.
-// `on_message` returns false to stop.
+// `on_message` returns false to stop. A server that refuses us (wrong token, role not
+// allowed, server full) ends the run with exit code 4 and its reason on stderr.
 int run_client(const Common& c, v1::Role role, const std::string& name,
                std::function<bool(const net::Session::Ptr&, const v1::Envelope&, const std::string&)> on_message,
                std::function<void(const net::Session::Ptr&)> on_connected = {},
@@ -51,14 +50,18 @@ int run_client(const Common& c, v1::Role role, const std::string& name,
   net::ClientOptions o;
   o.server = net::parse_endpoint(c.server, "--server");
   o.max_connect_attempts = c.connect_attempts;
-  o.tls = net::client_tls_context_from_flags(c.tls);
-  o.tls_server_name = c.tls.server_name;
+  o.give_up_when_refused = true;
+  v1::Hello hello = net::make_hello(role, name);
+  net::apply_client_security(c.security, o, hello);
   int rc = 0;
+  bool finished = false, server_failed = false;
   bool handshake_done = false;
   std::unique_ptr<net::ReconnectingClient> client;
   asio::signal_set signals(io, SIGINT, SIGTERM, SIGPIPE);
   asio::steady_timer deadline(io), tick(io);
   auto finish = [&](int code) {
+    if (finished) return;
+    finished = true;
     rc = code;
     signals.cancel();
     deadline.cancel();
@@ -66,8 +69,6 @@ int run_client(const Common& c, v1::Role role, const std::string& name,
     client->stop();
     io.stop();
   };
-  v1::Hello hello = net::make_hello(role, name);
-  hello.set_auth_token(c.auth_token);
   client = std::make_unique<net::ReconnectingClient>(
       io, o, hello,
       net::ReconnectingClient::Handlers{
@@ -76,14 +77,24 @@ int run_client(const Common& c, v1::Role role, const std::string& name,
             if (on_connected) on_connected(s);
           },
           [&](const net::Session::Ptr& s, const v1::Envelope& e, const std::string& body) {
+            if (e.has_error() && e.error().fatal()) {  // the server is dropping us: not data
+              server_failed = true;
+              return;
+            }
             if (!on_message(s, e, body)) finish(rc);
           },
           [&](const std::string& why) {
             std::cerr << "inspect: disconnected: " << why << "\n";
-            finish(handshake_done ? rc : 4);  // never got as far as the server's Hello: an error
+            // Never got as far as the server's Hello, or dropped with an error: exit 4.
+            finish(handshake_done && !server_failed ? rc : 4);
           },
           [&](const std::string& why) {
             std::cerr << "inspect: " << why << "\n";
+            finish(4);
+          },
+          [&](const v1::Error& e) {
+            std::cerr << "inspect: refused by the server: " << v1::ErrorCode_Name(e.code()) << ": " << e.message()
+                      << "\n";
             finish(4);
           }});
   signals.async_wait([&](const boost::system::error_code& ec, int) {
@@ -132,9 +143,7 @@ int main(int argc, char** argv) {
   Common c;
   app.add_option("--server", c.server, "server HOST:PORT")->capture_default_str();
   app.add_option("--log-level", c.log_level, "trace|debug|info|warn|error|off")->capture_default_str();
-  std::string token_file;
-  app.add_option("--auth-token-file", token_file, "shared token for a server that requires one (file, chmod 600)");
-  net::add_tls_client_flags(app, c.tls);
+  net::add_client_security_flags(app, c.security);
 
   auto* echo = app.add_subcommand("echo", "print each message as one line of JSON");
   std::vector<std::string> types;
@@ -161,8 +170,8 @@ int main(int argc, char** argv) {
   play->add_option("--port", po.server.port, "TCP port (0 = ephemeral, printed)")->capture_default_str();
   play->add_option("--rate", po.rate, "speed factor (1 = recorded speed, 0 = flat out)")->capture_default_str();
   play->add_flag("--loop", po.loop, "replay forever");
-  net::TlsFiles play_tls;
-  net::add_tls_server_flags(*play, play_tls);
+  net::ServerSecurityFlags play_security;
+  net::add_server_security_flags(*play, play_security, po.server);
   play->add_option("--wait-clients", po.wait_for_clients, "start once this many clients are connected")
       ->capture_default_str();
 
@@ -183,8 +192,7 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   try {
     log::setup_logging("inspect", c.log_level);
-    if (!token_file.empty()) c.auth_token = io::load_token_file(token_file);
-    po.server.tls = net::server_tls_context_from_flags(play_tls);
+    if (play->parsed()) net::apply_server_security(play_security, po.server);
     if (echo->parsed()) {
       google::protobuf::util::JsonPrintOptions jo;
       jo.preserve_proto_field_names = true;
@@ -202,6 +210,7 @@ int main(int argc, char** argv) {
     if (hz->parsed()) {
       std::map<std::string, std::uint64_t> counts, window;
       LatencyStats pub, cap;
+      std::optional<net::ClockEstimate> clock;
       const auto t0 = std::chrono::steady_clock::now();
       auto print_rates = [&](const std::map<std::string, std::uint64_t>& m, double seconds) {
         for (const auto& [type, n] : m)
@@ -210,14 +219,17 @@ int main(int argc, char** argv) {
       };
       const int rc = run_client(
           c, v1::ROLE_INSPECTOR, "inspect hz",
-          [&](const net::Session::Ptr&, const v1::Envelope& e, const std::string&) {
+          [&](const net::Session::Ptr& s, const v1::Envelope& e, const std::string&) {
             const std::string type = proto::payload_name(e);
             ++counts[type];
             ++window[type];
+            if (s->clock()) clock = s->clock();
             if (e.has_marker_observation()) {
+              // The server's time stamps on this machine's clock (offset from the echoes).
               const auto now = net::wall_time_ns();
-              pub.add((now - e.marker_observation().publish_time_ns()) / 1e6);
-              cap.add((now - e.marker_observation().capture_time_ns()) / 1e6);
+              const auto local = [&](std::int64_t t) { return clock ? clock->to_local_ns(t) : t; };
+              pub.add((now - local(e.marker_observation().publish_time_ns())) / 1e6);
+              cap.add((now - local(e.marker_observation().capture_time_ns())) / 1e6);
             }
             return true;
           },
@@ -226,6 +238,10 @@ int main(int argc, char** argv) {
             if (quiet) return;
             std::cout << "last second:\n";
             print_rates(window, 1.0);
+            if (clock)
+              std::cout << "  clock offset " << std::showpos << std::fixed << std::setprecision(3)
+                        << clock->peer_minus_local_ns / 1e6 << std::noshowpos << " ms, round trip "
+                        << clock->round_trip_ns / 1e6 << " ms\n";
             window.clear();
           });
       const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -233,6 +249,14 @@ int main(int argc, char** argv) {
       print_rates(counts, seconds);
       std::cout << "latency publish->receive: " << pub.summary() << "\n";
       std::cout << "latency capture->receive: " << cap.summary() << "\n";
+      if (clock)
+        std::cout << "clock: server " << std::showpos << std::fixed << std::setprecision(3)
+                  << clock->peer_minus_local_ns / 1e6 << std::noshowpos << " ms from this machine, round trip "
+                  << clock->round_trip_ns / 1e6 << " ms (latencies corrected by the offset; error <= "
+                  << clock->error_bound_ns() / 1e6 << " ms)\n";
+      else
+        std::cout << "clock: no samples from the server (protocol older than 1.4); latencies assume synchronised "
+                     "clocks\n";
       return counts.empty() ? 3 : rc;
     }
     if (record->parsed()) {
@@ -296,8 +320,8 @@ int main(int argc, char** argv) {
       }
       if (c.duration_s == 0) c.duration_s = 5;  // reply timeout
       int outcome = 5;
-      run_client(
-          c, v1::ROLE_INSPECTOR, "inspect send-target",
+      const int rc = run_client(
+          c, v1::ROLE_OPERATOR, "inspect send-target",
           [&](const net::Session::Ptr&, const v1::Envelope& e, const std::string&) {
             if (e.has_ack() && e.ack().request_id() == st->request_id()) {
               std::cout << "ack: " << e.ack().detail() << "\n";
@@ -312,6 +336,7 @@ int main(int argc, char** argv) {
             return true;
           },
           [&](const net::Session::Ptr& s) { s->send(cmd); });
+      if (outcome == 5 && rc != 0) return rc;  // refused or never connected: said on stderr
       if (outcome == 5) std::cerr << "inspect: no reply within " << c.duration_s << " s\n";
       return outcome;
     }
@@ -337,8 +362,8 @@ int main(int argc, char** argv) {
       }
       if (c.duration_s == 0) c.duration_s = 30;  // reply timeout
       int outcome = 5;
-      run_client(
-          c, v1::ROLE_INSPECTOR, "inspect model",
+      const int rc = run_client(
+          c, v1::ROLE_OPERATOR, "inspect model",
           [&](const net::Session::Ptr&, const v1::Envelope& e, const std::string&) {
             if (e.has_model_result() && e.model_result().request_id() == req->request_id()) {
               const auto& r = e.model_result();
@@ -375,6 +400,7 @@ int main(int argc, char** argv) {
             return true;
           },
           [&](const net::Session::Ptr& s) { s->send(cmd); });
+      if (outcome == 5 && rc != 0) return rc;  // refused or never connected: said on stderr
       if (outcome == 5) std::cerr << "inspect: no reply within " << c.duration_s << " s\n";
       return outcome;
     }

@@ -14,6 +14,7 @@
 #include "vgrasp/control/kinematics.hpp"
 #include "vgrasp/io/log.hpp"
 #include "vgrasp/io/robot_description_yaml.hpp"
+#include "vgrasp/net/security_cli.hpp"
 #include "vgrasp/sim/sim_server.hpp"
 
 using namespace vgrasp;
@@ -29,6 +30,8 @@ int main(int argc, char** argv) {
   double linger_s = 1.0;
   app.add_option("--bind", o.server.bind_address, "address to listen on")->capture_default_str();
   app.add_option("--port", o.server.port, "TCP port (0 = ephemeral; the chosen port is printed)")->capture_default_str();
+  net::ServerSecurityFlags security;  // it commands a robot model that stands in for a real one
+  net::add_server_security_flags(app, security, o.server);
   app.add_option("--clock", clock, "realtime (wall clock) | lockstep (advances only on the control client's SimAdvance)")
       ->check(CLI::IsMember({"realtime", "lockstep"}))
       ->capture_default_str();
@@ -59,6 +62,7 @@ int main(int argc, char** argv) {
 
   try {
     log::setup_logging("robot_sim", log_level, log_file);
+    net::apply_server_security(security, o.server);
     world.placement.bearing_rad = control::deg2rad(bearing_deg);
     world.placement.yaw_rad = control::deg2rad(yaw_deg);
     world.head_oscillation_rad = control::deg2rad(head_osc_deg);

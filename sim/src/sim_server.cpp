@@ -39,10 +39,19 @@ v1::Envelope outcome_envelope(const Outcome& o) {
 
 }  // namespace
 
+namespace {
+// Only a control client may drive the robot (docs/security.md).
+SimServerOptions with_permissions(SimServerOptions o) {
+  for (auto payload : {v1::Envelope::kRobotCommand, v1::Envelope::kSimAdvance, v1::Envelope::kBehaviourReport})
+    o.server.permissions.allow(payload, {v1::ROLE_CONTROL_CLIENT});
+  return o;
+}
+}  // namespace
+
 SimServer::SimServer(asio::io_context& io, World& world, SimServerOptions options)
     : io_(io),
       world_(world),
-      options_(std::move(options)),
+      options_(with_permissions(std::move(options))),
       server_(io, options_.server, net::make_hello(v1::ROLE_SIMULATOR, options_.name),
               net::Server::Handlers{[this](const net::Session::Ptr& s) { on_ready(s); },
                                     [this](const net::Session::Ptr& s, const v1::Envelope& e) { on_message(s, e); },

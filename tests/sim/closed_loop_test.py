@@ -12,6 +12,11 @@
                restarted on the same port 1.5 s later: no step starts while it is down
                (beyond the freshness limit), the control client reconnects, the simulator
                sees a new camera client, and the run resumes to GRASPED
+  secured      the easy placement with every link on TLS with client certificates and
+               tokens bound to roles (robot_sim takes a control client and a vision server,
+               the vision server a control client): GRASPED; and before it, a control
+               client that presents the vision server's token to robot_sim is refused,
+               says so at error level, and never moves the robot
 Usage: closed_loop_test.py BUILD_DIR SCENARIO
 """
 import json
@@ -56,13 +61,38 @@ def main():
     build, scenario = sys.argv[1], sys.argv[2]
     work = tempfile.mkdtemp(prefix=f"vgrasp-closed-loop-{scenario}-")
     sim_args = {"easy": ["--distance", "1.0", "--bearing-deg", "10"],
+                "secured": ["--distance", "1.0", "--bearing-deg", "10"],
                 "unreachable": ["--distance", "1.0", "--bearing-deg", "0", "--table-height", "1.05"],
                 "kill_vision": ["--distance", "2.0", "--bearing-deg", "0"],
                 "restart_vision": ["--distance", "1.3", "--bearing-deg", "5"]}[scenario]
     ev_path = os.path.join(work, "events.jsonl")
     logs = {n: open(os.path.join(work, n + ".log"), "w") for n in ("sim", "vision", "client")}
+    # secured: a test PKI and one token per role; every server requires both.
+    sim_sec, vision_sec, vision_src_sec, client_sec, robot_sec = [], [], [], [], []
+    if scenario == "secured":
+        here = os.path.dirname(os.path.abspath(__file__))
+        pki = os.path.join(work, "pki")
+        subprocess.run([os.path.join(here, "..", "..", "scripts", "make-certs"), pki], check=True,
+                       stdout=subprocess.DEVNULL)
+        tok = {}
+        for role in ("control_client", "vision_server"):
+            tok[role] = os.path.join(work, role + ".token")
+            with open(tok[role], "w") as f:
+                f.write(os.urandom(24).hex() + "\n")
+            os.chmod(tok[role], 0o600)
+        server_tls = ["--tls-cert", f"{pki}/server.pem", "--tls-key", f"{pki}/server.key",
+                      "--tls-client-ca", f"{pki}/ca.pem", "--tls-require-client-cert"]
+        sim_sec = server_tls + ["--auth-token-file", f"control_client={tok['control_client']}",
+                                "--auth-token-file", f"vision_server={tok['vision_server']}"]
+        vision_sec = server_tls + ["--auth-token-file", f"control_client={tok['control_client']}"]
+        client_files = lambda p: [f"--{p}tls-ca", f"{pki}/ca.pem", f"--{p}tls-cert", f"{pki}/client.pem",
+                                  f"--{p}tls-key", f"{pki}/client.key"]
+        vision_src_sec = client_files("source-") + ["--source-auth-token-file", tok["vision_server"]]
+        client_sec = client_files("") + ["--auth-token-file", tok["control_client"]]
+        robot_sec = client_files("robot-") + ["--robot-auth-token-file", tok["control_client"]]
     sim = subprocess.Popen([f"{build}/sim/robot_sim", "--clock", "lockstep", "--port", "0", "--event-log", ev_path,
-                            "--report", work, "--exit-on-outcome", "--linger", "0.5", "--time-limit", "120"] + sim_args,
+                            "--report", work, "--exit-on-outcome", "--linger", "0.5", "--time-limit", "120"]
+                           + sim_args + sim_sec,
                            stdout=logs["sim"], stderr=subprocess.STDOUT)
     procs = [sim]
     try:
@@ -72,7 +102,8 @@ def main():
             s.bind(("127.0.0.1", 0))
             fixed_port = s.getsockname()[1]
         vision_cmd = [f"{build}/vision_server/vision_server", "--source", f"sim://127.0.0.1:{sim_port}",
-                      "--port", str(fixed_port if scenario == "restart_vision" else 0), "--marker-side", "0.05"]
+                      "--port", str(fixed_port if scenario == "restart_vision" else 0), "--marker-side", "0.05"] \
+            + vision_sec + vision_src_sec
         vision = subprocess.Popen(vision_cmd, stdout=logs["vision"], stderr=subprocess.STDOUT)
         procs.append(vision)
         vision_port = wait_port(os.path.join(work, "vision.log"), vision, "vision_server")
@@ -81,10 +112,25 @@ def main():
         config = os.path.join(work, "client.yaml")
         with open(config, "w") as f:
             f.write("walking:\n  mode: %s\n" % ("continuous" if scenario == "kill_vision" else "single_step"))
+        if scenario == "secured":
+            # The vision server's token does not make its holder the robot's master.
+            pretender = subprocess.run(
+                [f"{build}/control_client/control_client", "--server", f"127.0.0.1:{vision_port}",
+                 "--robot", f"sim://127.0.0.1:{sim_port}", "--duration", "2", "--quiet-observations"]
+                + client_sec + client_files("robot-") + ["--robot-auth-token-file", tok["vision_server"]],
+                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=30)
+            if "refused by the server: UNAUTHENTICATED: authentication failed: this auth_token is for role " \
+               "vision_server, the Hello says control_client" not in pretender.stdout:
+                fail("a control client with the vision server's token was not refused loudly:\n" + pretender.stdout)
+            if "[error]" not in pretender.stdout:
+                fail("the refusal was not logged at error level")
+            if any(e["kind"] == "master_connected" for e in events(ev_path)):
+                fail("the pretender became the robot's master")
         client = subprocess.Popen([f"{build}/control_client/control_client", "--config", config,
                                    "--server", f"127.0.0.1:{vision_port}",
                                    "--robot", f"sim://127.0.0.1:{sim_port}", "--lockstep", "--exit-when-done",
-                                   "--quiet-observations", "--run-log", os.path.join(work, "run_log.jsonl")],
+                                   "--quiet-observations", "--run-log", os.path.join(work, "run_log.jsonl")]
+                                  + client_sec + robot_sec,
                                   stdout=logs["client"], stderr=subprocess.STDOUT)
         procs.append(client)
 
@@ -143,13 +189,18 @@ def main():
             if outcome["outcome"] != "grasped":
                 fail("expected the run to resume and the grasp to succeed after the restart")
             print(f"vision server gone at t={gone[0]:.2f} s, back at t={back[0]:.2f} s (robot time); grasped")
-        elif scenario == "easy":
+        elif scenario in ("easy", "secured"):
             if outcome["outcome"] != "grasped":
                 fail("expected the grasp to succeed")
             if client_rc != 0 or sim_rc != 0:
                 fail("both processes must exit 0 on success")
             if outcome["grasp_error_m"] > 0.015:
                 fail(f"grasp error {outcome['grasp_error_m']} m above the judge's tolerance")
+            if scenario == "secured":
+                for name in ("sim", "vision"):
+                    log = open(os.path.join(work, name + ".log")).read()
+                    if "TLSv1" not in log or "peer certificate CN=" not in log:
+                        fail(f"{name}: no TLS session with a client certificate in its log")
         elif scenario == "unreachable":
             if outcome["outcome"] != "unreachable":
                 fail("expected a clean 'unreachable' outcome")
