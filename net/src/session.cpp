@@ -39,7 +39,7 @@ Session::Session(tcp::socket socket, v1::Hello local_hello, SessionOptions optio
       options_(options),
       handlers_(std::move(handlers)),
       protocol_(std::move(local_hello), ProtocolOptions{options.max_hello_bytes, options.max_message_bytes, options.tokens,
-                                                        options.heartbeat_period.count() > 0}),
+                                                        options.heartbeat_period.count() > 0, default_payload_limits()}),
       queue_(options.max_queued_frames),
       wake_writer_(socket.get_executor()),
       tick_(socket.get_executor()),

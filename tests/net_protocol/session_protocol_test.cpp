@@ -63,11 +63,39 @@ TEST(SessionProtocol, BeforeHelloOnlyASmallFrameIsTakenAfterItTheLargeCap) {
   ASSERT_EQ(s.delivered.size(), 1u);
 }
 
+TEST(SessionProtocol, CommandsAndHeartbeatsAreSmallCameraFramesAndModelRequestsMayBeLarge) {
+  for (const bool model_request : {false, true}) {
+    SessionProtocol p(hello_of(v1::ROLE_VISION_SERVER), {});
+    Recorder r;
+    const std::string h = framed(hello_of(v1::ROLE_OPERATOR));
+    p.feed(h.data(), h.size(), 0, r);
+    v1::Envelope e;  // 200 kB either way, under the 8 MiB cap
+    if (model_request)
+      e.mutable_model_request()->set_operator_script_yaml(std::string(200'000, 'x'));
+    else
+      e.mutable_error()->set_message(std::string(200'000, 'y'));  // no error message is that long
+    const std::string b = framed(e);
+    p.feed(b.data(), b.size(), 0, r);
+    if (model_request) {
+      EXPECT_FALSE(r.failure);
+      EXPECT_EQ(r.delivered.size(), 1u);
+    } else {
+      ASSERT_TRUE(r.failure);
+      EXPECT_EQ(r.failure->first, v1::MESSAGE_TOO_LARGE);
+      EXPECT_THAT(r.failure->second, HasSubstr("error of 200"));
+      EXPECT_THAT(r.failure->second, HasSubstr("exceeds its limit of 65536 bytes"));
+      EXPECT_TRUE(r.delivered.empty());
+    }
+  }
+}
+
 TEST(SessionProtocol, ATokenBoundToARoleProvesThatRoleOnly) {
   const std::vector<TokenGrant> grants{{"control-client-token-0001", v1::ROLE_CONTROL_CLIENT, "cc"},
                                        {"inspector-token-000000001", v1::ROLE_INSPECTOR, "insp"}};
   auto run = [&](const v1::Hello& h) {
-    SessionProtocol p(hello_of(v1::ROLE_VISION_SERVER), {proto::kDefaultMaxHelloBytes, proto::kDefaultMaxMessageBytes, grants});
+    ProtocolOptions o;
+    o.tokens = grants;
+    SessionProtocol p(hello_of(v1::ROLE_VISION_SERVER), o);
     Recorder r;
     const std::string f = framed(h);
     p.feed(f.data(), f.size(), 0, r);

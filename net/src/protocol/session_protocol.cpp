@@ -4,6 +4,21 @@
 
 namespace vgrasp::net {
 
+std::map<v1::Envelope::PayloadCase, std::size_t> default_payload_limits() {
+  std::map<v1::Envelope::PayloadCase, std::size_t> m;
+  const std::size_t small = 64u << 10;
+  for (int n = 1; n <= 79; ++n) {
+    const auto* field = v1::Envelope::descriptor()->FindFieldByNumber(n);
+    if (!field) continue;
+    const auto payload = static_cast<v1::Envelope::PayloadCase>(n);
+    if (payload == v1::Envelope::kSimCameraFrame || payload == v1::Envelope::kModelRequest ||
+        payload == v1::Envelope::kModelResult)
+      continue;
+    m[payload] = small;
+  }
+  return m;
+}
+
 SessionProtocol::SessionProtocol(v1::Hello local_hello, ProtocolOptions options)
     : local_hello_(std::move(local_hello)), options_(std::move(options)), decoder_(options_.max_hello_bytes) {}
 
@@ -88,6 +103,11 @@ void SessionProtocol::handle(const std::string& body, std::int64_t now_ns, Sink&
     sink.ready();
     return;
   }
+  if (const auto cap = options_.max_payload_bytes.find(e.payload_case());
+      cap != options_.max_payload_bytes.end() && body.size() > cap->second)
+    return fail(sink, v1::MESSAGE_TOO_LARGE,
+                proto::payload_name(e) + " of " + std::to_string(body.size()) + " bytes exceeds its limit of " +
+                    std::to_string(cap->second) + " bytes");
   switch (e.payload_case()) {
     case v1::Envelope::kHello:
       return fail(sink, v1::UNEXPECTED_MESSAGE, "second Hello on an established session");

@@ -3,7 +3,9 @@
 // in session.hpp does the sockets; the session fuzzer drives this directly):
 //  * until the peer's Hello is accepted, frames above `max_hello_bytes` (4 KiB) are
 //    refused, so an unauthenticated peer cannot make us buffer megabytes;
-//    afterwards `max_message_bytes`;
+//    afterwards `max_message_bytes`, and per payload `max_payload_bytes` (commands,
+//    heartbeats and observations are small: 64 KiB; camera frames and modelling
+//    messages may use the whole cap);
 //  * the first frame must be a Hello of our major version carrying a token of
 //    `tokens` (auth.hpp) when there are any; a second Hello is an error;
 //  * once the Hello is accepted we send a Heartbeat echoing its time stamp (clock
@@ -13,6 +15,7 @@
 //    delivered.
 // A violation calls Sink::fail once and the protocol takes nothing further.
 #include <cstdint>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -23,6 +26,9 @@
 
 namespace vgrasp::net {
 
+/// 64 KiB for every payload but the camera frame and the modelling messages.
+std::map<v1::Envelope::PayloadCase, std::size_t> default_payload_limits();
+
 struct ProtocolOptions {
   std::size_t max_hello_bytes = proto::kDefaultMaxHelloBytes;
   std::size_t max_message_bytes = proto::kDefaultMaxMessageBytes;
@@ -31,6 +37,9 @@ struct ProtocolOptions {
   /// Answer the peer's Hello with a clock echo. Off for a player, which replays the
   /// recorded heartbeats instead of sending its own.
   bool clock_echo = true;
+  /// Per payload, the largest frame taken (beyond max_message_bytes); not listed: no
+  /// limit of its own.
+  std::map<v1::Envelope::PayloadCase, std::size_t> max_payload_bytes = default_payload_limits();
 };
 
 class SessionProtocol {
