@@ -152,11 +152,14 @@ std::uint64_t steps_walked(std::chrono::nanoseconds delay, std::chrono::seconds 
   return world.robot().read().steps_done + (world.robot().read().standing_still ? 0 : 1);
 }
 
+// 8 s each: the late stream must bring as many observations as the time the on-time one
+// takes to its first step (with arrival-time stamping the late one then walks too:
+// checked, and a 5 s window was too short to tell).
 TEST(ObservationTime, ObservationsTwoSecondsLateCommandNoStep) {
   std::uint64_t seen_fresh = 0, seen_late = 0;
   EXPECT_GT(steps_walked(0ns, 8s, &seen_fresh), 0u) << "on time, the robot walks toward the box";
   EXPECT_EQ(steps_walked(2s, 8s, &seen_late), 0u) << "two seconds late, it must not";
-  EXPECT_GT(seen_late, 100u) << "the late observations did arrive";
+  EXPECT_GT(seen_late, 100u) << "the late observations did arrive (6 s of the 8 at 30 Hz)";
   std::printf("2 s late: %llu observations received, no step; on time: %llu observations\n",
               static_cast<unsigned long long>(seen_late), static_cast<unsigned long long>(seen_fresh));
 }

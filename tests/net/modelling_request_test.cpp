@@ -198,51 +198,53 @@ v1::Envelope bomb(std::uint64_t id, int views, const std::string& image) {
   return e;
 }
 
+// Sends `request` to a steadily running server (its pipeline's buffers allocated) and
+// returns the reply and how far this process's peak RSS rose above its RSS meanwhile.
+struct Measured {
+  std::optional<v1::Envelope> reply;
+  double peak_growth_mib = 0;
+};
+Measured send_measured(RawClient& c, const v1::Envelope& request) {
+  for (int i = 0; i < 30; ++i) EXPECT_TRUE(c.next_of(Case::kMarkerObservation));
+  const std::size_t rss_before = rss_kib();
+  reset_peak_rss();
+  c.send(request);
+  Measured m;
+  m.reply = reply_to(c, request.model_request().request_id());
+  m.peak_growth_mib = (static_cast<double>(peak_rss_kib()) - static_cast<double>(rss_before)) / 1024.0;
+  return m;
+}
+
 TEST(ModelRequestLimits, OneSmallImageNamedByAThousandViewsIsRefusedAndTheServerStaysSmall) {
   LiveServer server;
   const std::string png = zero_png(8000);
   ASSERT_LT(png.size(), 200u * 1024) << "a bomb: tiny on the wire";
   RawClient c(server.port());
   c.send_operator_hello();
-  // Measured once the server runs steadily (its pipeline's buffers are allocated).
-  for (int i = 0; i < 30; ++i) ASSERT_TRUE(c.next_of(Case::kMarkerObservation));
-  const v1::Envelope request = bomb(51, 1000, png);
-  const std::size_t rss_before = rss_kib();
-  reset_peak_rss();
-  c.send(request);
-  const auto r = reply_to(c, 51);
-  ASSERT_TRUE(r && r->has_error()) << "a reply, and not a result";
-  EXPECT_EQ(r->error().code(), v1::RESOURCE_EXHAUSTED);
-  EXPECT_THAT(r->error().message(), HasSubstr("1000 views, more than the limit of 16"));
-  const double grew_mib = (static_cast<double>(peak_rss_kib()) - static_cast<double>(rss_before)) / 1024.0;
+  const Measured m = send_measured(c, bomb(51, 1000, png));
+  ASSERT_TRUE(m.reply && m.reply->has_error()) << "a reply, and not a result";
+  EXPECT_EQ(m.reply->error().code(), v1::RESOURCE_EXHAUSTED);
+  EXPECT_THAT(m.reply->error().message(), HasSubstr("1000 views, more than the limit of 16"));
   if (kMeasureRss) {
-    EXPECT_LT(grew_mib, 32.0) << "decoded once per view, it would need 2000 x 64 MB";
+    EXPECT_LT(m.peak_growth_mib, 32.0) << "decoded once per view, it would need 2000 x 64 MB";
   }
   std::printf("bomb: %zu-byte PNG of 8000x8000 named by 1000 views: refused, peak RSS grew %.1f MiB\n", png.size(),
-              grew_mib);
+              m.peak_growth_mib);
   EXPECT_TRUE(c.next_of(Case::kMarkerObservation)) << "the stream goes on";
 }
 
 TEST(ModelRequestLimits, AnImageOfTooManyPixelsIsRefusedFromItsHeaderBeforeDecoding) {
   LiveServer server;
-  const std::string png = zero_png(8000);
   RawClient c(server.port());
   c.send_operator_hello();
-  // Measured once the server runs steadily (its pipeline's buffers are allocated).
-  for (int i = 0; i < 30; ++i) ASSERT_TRUE(c.next_of(Case::kMarkerObservation));
-  const v1::Envelope request = bomb(52, 1, png);
-  const std::size_t rss_before = rss_kib();
-  reset_peak_rss();
-  c.send(request);
-  const auto r = reply_to(c, 52);
-  ASSERT_TRUE(r && r->has_error());
-  EXPECT_EQ(r->error().code(), v1::RESOURCE_EXHAUSTED);
-  EXPECT_THAT(r->error().message(), HasSubstr("z.png: png of 8000x8000 pixels, more than the limit of 5000000"));
-  const double grew_mib = (static_cast<double>(peak_rss_kib()) - static_cast<double>(rss_before)) / 1024.0;
+  const Measured m = send_measured(c, bomb(52, 1, zero_png(8000)));
+  ASSERT_TRUE(m.reply && m.reply->has_error());
+  EXPECT_EQ(m.reply->error().code(), v1::RESOURCE_EXHAUSTED);
+  EXPECT_THAT(m.reply->error().message(), HasSubstr("z.png: png of 8000x8000 pixels, more than the limit of 5000000"));
   if (kMeasureRss) {
-    EXPECT_LT(grew_mib, 32.0) << "the 64 MB image was never decoded";
+    EXPECT_LT(m.peak_growth_mib, 32.0) << "the 64 MB image was never decoded";
   }
-  std::printf("8000x8000 PNG in one view: refused from its header, peak RSS grew %.1f MiB\n", grew_mib);
+  std::printf("8000x8000 PNG in one view: refused from its header, peak RSS grew %.1f MiB\n", m.peak_growth_mib);
 }
 
 TEST(ModelRequestLimits, OnlyPngAndJpegAreDecoded) {

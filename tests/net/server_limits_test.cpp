@@ -125,6 +125,11 @@ TEST(ServerLimits, BeforeHelloALargeFrameIsRefusedAtItsLengthPrefix) {
 }
 
 TEST(ServerLimits, AnAcceptThatFailsBacksOffInsteadOfSpinning) {
+#if defined(__SANITIZE_ADDRESS__)
+  // The sanitizers' runtime opens descriptors of its own (a pipe to check memory before
+  // reading a vtable): with none left it reports false errors. Run in the normal build.
+  GTEST_SKIP() << "takes every file descriptor, which the sanitizer runtime needs too";
+#endif
   auto o = LiveServer::defaults(1);  // a slow pipeline: the CPU measured below is the accept loop's
   LiveServer server(o);
   // Sockets made first; then no descriptor is left for the server's accept (EMFILE).
