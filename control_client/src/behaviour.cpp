@@ -125,7 +125,9 @@ void Behaviour::command_steps(const std::vector<StepCommand>& steps, const std::
 }
 
 void Behaviour::on_observation(const Observation& obs) {
-  const RobotState rs = robot_.read();
+  // The camera where it was when the frame was captured, not where it is now.
+  history_.record(robot_.read());
+  const RobotState rs = history_.at(obs.t_s);
   const Pose X_BO = control::object_in_pelvis(desc_, rs.q_neck[0], rs.q_neck[1], obs.X_CO);
   const Pose X_WO = rs.X_WB * X_BO;
   if (state_ == BehaviourState::kWaitTarget && cfg_.search.survey && survey_leg_ < 3) {
@@ -172,6 +174,7 @@ void Behaviour::tick(double t_s) {
   const double dt = t_prev_ < 0 ? 1.0 / cfg_.behaviour.tick_hz : std::max(1e-6, t_s - t_prev_);
   t_prev_ = t_ = t_s;
   const RobotState rs = robot_.read();
+  history_.record(rs);
   q_arm_now_ = rs.q_arm;
   const bool fresh = obs_count_ > 0 && t_ - last_obs_t_ <= cfg_.behaviour.freshness_s;
 
@@ -787,7 +790,7 @@ void observe(Behaviour& behaviour, control::SafetyFilter& safety, const control:
   const auto rejected_before = behaviour.jumps_rejected();
   behaviour.on_observation(obs);
   if (behaviour.jumps_rejected() != rejected_before) return;
-  const RobotState rs = safety.read();
+  const RobotState rs = behaviour.state_at(obs.t_s);
   const Pose X_WO = rs.X_WB * control::object_in_pelvis(description, rs.q_neck[0], rs.q_neck[1], obs.X_CO);
   safety.note_observation(obs.t_s, X_WO, sigma);
 }

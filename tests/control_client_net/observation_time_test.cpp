@@ -93,14 +93,17 @@ TEST(ObservationTime, FutureDatedOrBackwardsObservationsAreDroppedAndTheNextFres
 // The control client's loop (as control_client --robot dry-run runs it) around a
 // kinematic robot in the simulator's world, observations made from the true camera and
 // marker poses and published through the fake server `delay` after their capture.
-std::uint64_t steps_walked(std::chrono::nanoseconds delay, std::chrono::seconds run_for, std::uint64_t* observations) {
+struct LoopRun {
+  std::uint64_t steps = 0, observations = 0, object_motions = 0;
+};
+LoopRun run_loop(std::chrono::nanoseconds delay, std::chrono::seconds run_for, bool survey) {
   const control::RobotDescription desc = control::suralp_description();
   sim::WorldConfig wc;
   wc.placement.distance_m = 1.2;
   wc.clutter = false;
   sim::World world(desc, wc);
   control_client::ClientConfig cfg;
-  cfg.search.survey = false;
+  cfg.search.survey = survey;
   control::SafetyFilter safety(world.robot(), desc, cfg.safety);
   control_client::Behaviour behaviour(desc, cfg, safety);
   net::asio::io_context io;
@@ -148,20 +151,35 @@ std::uint64_t steps_walked(std::chrono::nanoseconds delay, std::chrono::seconds 
   };
   arm();
   io.run_for(run_for);
-  *observations = link.stats().observations;
-  return world.robot().read().steps_done + (world.robot().read().standing_still ? 0 : 1);
+  LoopRun r;
+  r.observations = link.stats().observations;
+  r.steps = world.robot().read().steps_done + (world.robot().read().standing_still ? 0 : 1);
+  r.object_motions = safety.counters().object_motion;
+  return r;
 }
 
 // 8 s each: the late stream must bring as many observations as the time the on-time one
 // takes to its first step (with arrival-time stamping the late one then walks too:
 // checked, and a 5 s window was too short to tell).
 TEST(ObservationTime, ObservationsTwoSecondsLateCommandNoStep) {
-  std::uint64_t seen_fresh = 0, seen_late = 0;
-  EXPECT_GT(steps_walked(0ns, 8s, &seen_fresh), 0u) << "on time, the robot walks toward the box";
-  EXPECT_EQ(steps_walked(2s, 8s, &seen_late), 0u) << "two seconds late, it must not";
-  EXPECT_GT(seen_late, 100u) << "the late observations did arrive (6 s of the 8 at 30 Hz)";
+  const LoopRun fresh = run_loop(0ns, 8s, false), late = run_loop(2s, 8s, false);
+  EXPECT_GT(fresh.steps, 0u) << "on time, the robot walks toward the box";
+  EXPECT_EQ(late.steps, 0u) << "two seconds late, it must not";
+  EXPECT_GT(late.observations, 100u) << "the late observations did arrive (6 s of the 8 at 30 Hz)";
   std::printf("2 s late: %llu observations received, no step; on time: %llu observations\n",
-              static_cast<unsigned long long>(seen_late), static_cast<unsigned long long>(seen_fresh));
+              static_cast<unsigned long long>(late.observations), static_cast<unsigned long long>(fresh.observations));
+}
+
+// 100 ms between capture and arrival while the neck sweeps its tilt range (the survey,
+// 40 deg/s): taken with the neck where it was at capture, the box stays put in the world
+// frame; taken with the neck where it is on arrival, it would seem to move 7 cm/s and
+// more, and the safety layer would keep stopping the walk.
+TEST(ObservationTime, LatencyWhileTheNeckTurnsIsNotObjectMotion) {
+  const LoopRun r = run_loop(100ms, 6s, true);
+  EXPECT_GT(r.observations, 100u);
+  EXPECT_EQ(r.object_motions, 0u);
+  std::printf("100 ms late while surveying: %llu observations, %llu apparent object motions\n",
+              static_cast<unsigned long long>(r.observations), static_cast<unsigned long long>(r.object_motions));
 }
 
 }  // namespace

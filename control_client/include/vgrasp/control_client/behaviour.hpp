@@ -33,6 +33,7 @@
 #include <nlohmann/json.hpp>
 
 #include "vgrasp/control/safety_filter.hpp"
+#include "vgrasp/control/state_history.hpp"
 #include "vgrasp/control/arm_ik.hpp"
 #include "vgrasp/control/robot_description.hpp"
 #include "vgrasp/control_client/client_config.hpp"
@@ -82,7 +83,13 @@ class Behaviour {
   Behaviour(const control::RobotDescription& description, const ClientConfig& config, RobotInterface& robot,
             RunLog* run_log = nullptr);
 
+  /// Taken with the robot as it was at the observation's capture time (the states the
+  /// behaviour has seen, interpolated), so the latency between capture and arrival does
+  /// not turn the neck's or the pelvis's motion into the object's.
   void on_observation(const Observation& obs);
+  /// The robot at `t_s` as the behaviour saw it (RobotStateHistory); the robot now when
+  /// it has seen nothing yet.
+  RobotState state_at(double t_s) const { return history_.empty() ? robot_.read() : history_.at(t_s); }
   /// One control tick at robot time `t_s` (monotone): reads the robot, decides, commands.
   void tick(double t_s);
 
@@ -196,6 +203,7 @@ class Behaviour {
   Pose prev_X_WB_ = Pose::Identity();
   bool have_prev_X_WB_ = false;
   BehaviourTrace trace_;
+  control::RobotStateHistory history_;  ///< the robot's recent states (capture-time lookups)
 };
 
 /// Hands an observation to the behaviour and, when the behaviour accepted it (not
