@@ -203,10 +203,11 @@ cv::Mat render_quads(const CameraIntrinsics& cam, std::vector<Quad>& quads, cons
                      const RenderOptions& opt, RenderWorkspace& ws) {
   if (opt.supersample < 1 || opt.supersample > 16)
     throw std::invalid_argument("render: supersample must be 1..16, got " + std::to_string(opt.supersample));
-  if (!(opt.noise_sigma >= 0) || !(opt.blur_sigma_px >= 0) || !(opt.exposure_gain >= 0))
-    throw std::invalid_argument("render: noise_sigma, blur_sigma_px, exposure_gain must be >= 0, got " +
-                                std::to_string(opt.noise_sigma) + ", " + std::to_string(opt.blur_sigma_px) + ", " +
-                                std::to_string(opt.exposure_gain));
+  if (!(opt.noise_sigma >= 0) || !(opt.blur_sigma_px >= 0) || !(opt.exposure_gain >= 0) || !(opt.motion_blur_px >= 0) ||
+      opt.motion_blur_px > 64)
+    throw std::invalid_argument("render: noise_sigma, blur_sigma_px, exposure_gain must be >= 0 and motion_blur_px in "
+                                "[0, 64], got " + std::to_string(opt.noise_sigma) + ", " + std::to_string(opt.blur_sigma_px) +
+                                ", " + std::to_string(opt.exposure_gain) + ", " + std::to_string(opt.motion_blur_px));
   prepare_rays(cam, ws);
   const int W = cam.width, H = cam.height, gw = W + 1;
   // Exposure and white balance scale every colour (before blur and noise, which are linear).
@@ -324,6 +325,20 @@ cv::Mat render_quads(const CameraIntrinsics& cam, std::vector<Quad>& quads, cons
   });
 
   if (opt.blur_sigma_px > 0) cv::GaussianBlur(ws.accum, ws.accum, cv::Size(0, 0), opt.blur_sigma_px);
+  if (opt.motion_blur_px > 0) {
+    // Linear motion blur: a box kernel of that length (pixels) along the motion direction.
+    const int n = 2 * static_cast<int>(std::ceil(opt.motion_blur_px / 2)) + 1;
+    cv::Mat k = cv::Mat::zeros(n, n, CV_32F);
+    const double a = opt.motion_blur_angle_deg * M_PI / 180, c = (n - 1) / 2.0;
+    const int samples = 8 * n;
+    for (int i = 0; i < samples; ++i) {
+      const double t = (static_cast<double>(i) / (samples - 1) - 0.5) * opt.motion_blur_px;
+      const int x = static_cast<int>(std::lround(c + t * std::cos(a))), y = static_cast<int>(std::lround(c + t * std::sin(a)));
+      k.at<float>(y, x) += 1.0f;
+    }
+    k /= cv::sum(k)[0];
+    cv::filter2D(ws.accum, ws.accum, -1, k, cv::Point(-1, -1), 0, cv::BORDER_REPLICATE);
+  }
   if (opt.noise_sigma > 0 && opt.fast_noise) {
     // One N(0, 1) field per workspace, read at a seeded offset and scaled.
     constexpr int kMargin = 64;

@@ -11,7 +11,7 @@
 // tests in single precision, 4 rays per SIMD step, ~1e-5 px); pixels whose
 // four corners see different surfaces/texels get N² samples on a rank-1 lattice (rays
 // bilinearly interpolated, < 1e-4 px error; edge quantisation 1/N² px), i.e. area-weighted anti-aliasing. Then exposure and
-// white-balance gains, optional Gaussian blur (sigma px), additive Gaussian noise (sigma
+// white-balance gains, optional Gaussian blur (sigma px) and linear motion blur, additive Gaussian noise (sigma
 // grey levels, seeded), rounding to 8 bits.
 //
 // Pixel convention (OpenCV): the centre of pixel (i, j) is at u = i, v = j; pixel (i, j)
@@ -46,6 +46,8 @@ struct SceneQuad {
 struct RenderOptions {
   double noise_sigma = 0;        ///< additive Gaussian noise, grey levels
   double blur_sigma_px = 0;      ///< Gaussian blur (optics), pixels; 0 = none
+  double motion_blur_px = 0;     ///< linear motion blur, length in pixels (0..64); 0 = none
+  double motion_blur_angle_deg = 0;  ///< its direction in the image, from +u towards +v
   double exposure_gain = 1;      ///< multiplies every channel
   Vec3 white_balance_bgr{1, 1, 1};
   int supersample = 8;           ///< N×N samples in edge pixels (1..16)

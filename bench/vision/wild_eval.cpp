@@ -1,0 +1,124 @@
+// Marker detection on cluttered scenes (wild_scenes.hpp): independent images, the
+// detector's default settings, or with the operator's click on the marker in each image.
+//   wild_eval [FIRST_SEED] [COUNT] [--click] [--track] [--verbose] [--write DIR]
+// Prints, per kind, found / wrong / LOST reasons, and corner and translation errors.
+// Seeds 1–1000 are the tuning set; 100001 and above were never tuned on.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include "vgrasp/vision/marker_detector.hpp"
+#include "vgrasp/vision/target_selection.hpp"
+#include "vgrasp/vision/wild_scenes.hpp"
+
+using namespace vgrasp;
+using namespace vgrasp::vision;
+
+namespace {
+double median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::uint64_t first = 1;
+  int count = 200;
+  bool click = false, track = false, verbose = false;
+  std::string write_dir;
+  std::vector<std::string> pos;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--click") click = true;
+    else if (a == "--track") track = true;
+    else if (a == "--verbose") verbose = true;
+    else if (a == "--write" && i + 1 < argc) write_dir = argv[++i];
+    else pos.push_back(a);
+  }
+  if (pos.size() > 0) first = std::strtoull(pos[0].c_str(), nullptr, 10);
+  if (pos.size() > 1) count = std::atoi(pos[1].c_str());
+  const CameraIntrinsics cam = default_synthetic_camera();
+  RenderWorkspace rws;
+  const WildKind kinds[] = {WildKind::kVisible, WildKind::kPartlyOutside, WildKind::kHalfOccluded, WildKind::kAbsent};
+  double total_us = 0;
+  int frames = 0;
+  for (WildKind kind : kinds) {
+    MarkerWorkspace ws;
+    int n = 0, found = 0, wrong = 0, small = 0, found_small = 0, ambiguous = 0, ambiguous_wrong = 0;
+    std::map<std::string, int> reasons;
+    std::vector<double> corner, trans;
+    for (int k = 0; k < count; ++k) {
+      const WildScene sc = sample_wild_scene(first + k, kind, cam);
+      const WildRender r = render_wild_scene(cam, sc, rws);
+      if (!write_dir.empty())
+        cv::imwrite(write_dir + "/" + to_string(kind) + "_" + std::to_string(first + k) + ".png", r.image);
+      MarkerDetectorConfig cfg;
+      cfg.marker_side_m = sc.scene.marker_side_m;
+      cfg.tracking = track;
+      if (click && kind == WildKind::kVisible) {
+        const PickResult p = hsv_range_from_pick(r.image, static_cast<int>(std::lround(r.click_px.x())),
+                                                 static_cast<int>(std::lround(r.click_px.y())));
+        cfg.hsv = p.range;
+        cfg.click_px = r.click_px;
+      }
+      if (!track) ws.reset_tracking();
+      const auto t0 = std::chrono::steady_clock::now();
+      const MarkerDetection d = detect_marker(r.image, cam, cfg, ws);
+      total_us += std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+      ++frames;
+      ++n;
+      const bool is_small = r.min_side_px < 12;
+      small += is_small;
+      if (!d.found) {
+        std::string reason = d.lost_reason.substr(0, d.lost_reason.find_first_of("(0123456789"));
+        ++reasons[reason];
+        if (verbose && kind == WildKind::kVisible) std::printf("  LOST %s | %s\n", d.lost_reason.c_str(), sc.describe().c_str());
+        continue;
+      }
+      if (verbose && kind == WildKind::kVisible) {
+        const TruthError e = compare_to_truth(r.truth.corners_px, r.truth.X_CO, d.corners_px, d.X_CO);
+        std::printf("  POSE rms %.4f other %.4f angle %.1f wrong %d side %.1f noise %.1f edge %.4f ce %.4f\n", d.reprojection_rms_px,
+                    d.alternative_rms_px, d.alternative_angle_deg, e.wrong() ? 1 : 0, r.min_side_px, sc.render.noise_sigma, d.edge_fit_rms_px, e.corner_px);
+      }
+      if (d.pose_ambiguous) {
+        ++ambiguous;
+        if (kind == WildKind::kVisible) {
+          const TruthError e = compare_to_truth(r.truth.corners_px, r.truth.X_CO, d.corners_px, d.X_CO);
+          ambiguous_wrong += e.wrong();
+        }
+        continue;
+      }
+      ++found;
+      found_small += is_small;
+      if (kind != WildKind::kVisible) {
+        ++wrong;
+        if (verbose) std::printf("  FOUND on %s | %s\n", to_string(kind), sc.describe().c_str());
+        continue;
+      }
+      const TruthError e = compare_to_truth(r.truth.corners_px, r.truth.X_CO, d.corners_px, d.X_CO);
+      if (e.wrong()) {
+        ++wrong;
+        if (verbose)
+          std::printf("  WRONG ce %.2f px rot %.1f deg trans %.1f %% amb %.2f | %s\n", e.corner_px, e.rotation_deg,
+                      100 * e.translation_frac, d.ambiguity_ratio, sc.describe().c_str());
+        continue;
+      }
+      corner.push_back(e.corner_px);
+      trans.push_back(100 * e.translation_frac);
+    }
+    std::printf("%-15s %4d images: FOUND %4d (%.1f %%), wrong %d; AMBIGUOUS %d (wrong branch %d); side < 12 px: %d "
+                "(found %d); corners median %.3f px, translation median %.3f %% of distance\n",
+                to_string(kind), n, found, 100.0 * found / std::max(n, 1), wrong, ambiguous, ambiguous_wrong, small,
+                found_small, median(corner), median(trans));
+    for (const auto& [r, c] : reasons) std::printf("    LOST %4d  %s\n", c, r.c_str());
+  }
+  std::printf("mean detection time %.3f ms per image\n", total_us / std::max(frames, 1) / 1000);
+  return 0;
+}
