@@ -785,13 +785,20 @@ std::vector<Vec6d> Behaviour::straight_line_path(const Pose& X_from, const Pose&
 }
 
 void observe(Behaviour& behaviour, control::SafetyFilter& safety, const control::RobotDescription& description,
-             const Observation& obs, control::PoseSigma sigma) {
-  if (!safety.check_observation_time(obs.t_s).empty()) return;  // counted and reported by the filter
+             const Observation& observation, control::PoseSigma sigma) {
+  if (!safety.check_observation_time(observation.t_s).empty()) return;  // counted and reported by the filter
+  const RobotState rs = behaviour.state_at(observation.t_s);
+  auto in_world = [&](const Pose& X_CO) {
+    return rs.X_WB * control::object_in_pelvis(description, rs.q_neck[0], rs.q_neck[1], X_CO);
+  };
+  // An AMBIGUOUS observation is used with the server's choice of solution, which its
+  // tracker keeps consistent from frame to frame; the safety layer stops the walk if the
+  // pose hops between the two (apparent rotation of a static object).
+  const Observation& obs = observation;
   const auto rejected_before = behaviour.jumps_rejected();
   behaviour.on_observation(obs);
   if (behaviour.jumps_rejected() != rejected_before) return;
-  const RobotState rs = behaviour.state_at(obs.t_s);
-  const Pose X_WO = rs.X_WB * control::object_in_pelvis(description, rs.q_neck[0], rs.q_neck[1], obs.X_CO);
+  const Pose X_WO = in_world(obs.X_CO);
   safety.note_observation(obs.t_s, X_WO, sigma);
 }
 

@@ -205,10 +205,10 @@ int main(int argc, char** argv) {
                        << timing.age_s * 1e3 << " ms" << std::endl;
            }
            last_obs_source_time = std::max(last_obs_source_time, obs.source_time_s());
-           if (obs.status() == v1::FOUND && obs.has_x_co()) {
+           if ((obs.status() == v1::FOUND || obs.status() == v1::AMBIGUOUS) && obs.has_x_co()) {
              const double t = control_client::capture_robot_time(obs, timing, robot.read().t_s, lockstep);
              const auto& cam = link.camera_info();
-             control_client::observe(behaviour, safety, description, {t, proto::from_proto(obs.x_co()), obs.frame_sequence()},
+             control_client::observe(behaviour, safety, description, control_client::to_observation(obs, t),
                                      proto::observation_sigma(obs, cam ? cam->fx_px() : 0.0, cam ? cam->fy_px() : 0.0));
            }
            if (try_tick) try_tick();

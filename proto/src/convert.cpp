@@ -87,7 +87,7 @@ void to_proto(const vision::MarkerDetection& d, double marker_side_m, v1::Marker
     out.clear_x_co();
     return;
   }
-  out.set_status(v1::FOUND);
+  out.set_status(d.pose_ambiguous ? v1::AMBIGUOUS : v1::FOUND);
   out.clear_lost_reason();
   for (int i = 0; i < 4; ++i) {
     auto* c = out.add_corners();
@@ -103,6 +103,13 @@ void to_proto(const vision::MarkerDetection& d, double marker_side_m, v1::Marker
     for (int c = 0; c < 6; ++c) out.add_pose_covariance(d.covariance(r, c));
   out.set_ambiguity_ratio(d.ambiguity_ratio);
   out.set_marker_side_m(marker_side_m);
+  if (d.alternative_angle_deg > 1.0) {
+    to_proto(d.X_CO_alternative, *out.mutable_x_co_alternative());
+    out.set_alternative_rms_px(d.alternative_rms_px);
+  } else {
+    out.clear_x_co_alternative();
+    out.set_alternative_rms_px(0);
+  }
 }
 
 std::string payload_name(const v1::Envelope& e) {
@@ -224,9 +231,16 @@ std::string validate(const v1::MarkerObservation& obs) {
   if (obs.capture_time_ns() <= 0) err << "capture_time_ns: expected > 0; ";
   if (obs.publish_time_ns() < obs.capture_time_ns()) err << "publish_time_ns: before capture_time_ns; ";
   if (obs.status() == v1::LOST) return join(err);
-  if (obs.status() != v1::FOUND) {
-    err << "status: expected FOUND or LOST; ";
+  if (obs.status() != v1::FOUND && obs.status() != v1::AMBIGUOUS) {
+    err << "status: expected FOUND, AMBIGUOUS or LOST; ";
     return join(err);
+  }
+  if (obs.status() == v1::AMBIGUOUS && !obs.has_x_co_alternative()) err << "X_CO_alternative: missing (AMBIGUOUS); ";
+  if (obs.has_x_co_alternative()) {
+    const std::string p = validate_pose(obs.x_co_alternative());
+    if (!p.empty()) err << "X_CO_alternative: " << p << "; ";
+    if (!finite(obs.alternative_rms_px()) || obs.alternative_rms_px() < 0)
+      err << "alternative_rms_px: expected finite >= 0; ";
   }
   if (obs.corners_size() != 4) {
     err << "corners: expected 4, got " << obs.corners_size() << "; ";
@@ -302,7 +316,7 @@ std::string validate(const v1::MarkerObservation& obs) {
 
 std::string describe(const v1::MarkerObservation& obs) {
   char buf[512];
-  if (obs.status() != v1::FOUND) {
+  if (obs.status() != v1::FOUND && obs.status() != v1::AMBIGUOUS) {
     std::snprintf(buf, sizeof buf, "frame %llu LOST (%s)", static_cast<unsigned long long>(obs.frame_sequence()),
                   obs.lost_reason().c_str());
     return buf;
@@ -311,10 +325,11 @@ std::string describe(const v1::MarkerObservation& obs) {
   const auto& q = obs.x_co().rotation();
   const Eigen::AngleAxisd aa(Eigen::Quaterniond(q.w(), q.x(), q.y(), q.z()));
   std::snprintf(buf, sizeof buf,
-                "frame %llu FOUND centre (%.1f, %.1f) px  X_CO t = (%+.3f, %+.3f, %+.3f) m  "
-                "rot %.1f deg  rms %.2f px",
-                static_cast<unsigned long long>(obs.frame_sequence()), obs.centre().u_px(), obs.centre().v_px(),
-                t.x(), t.y(), t.z(), aa.angle() * 180.0 / M_PI, obs.reprojection_rms_px());
+                "frame %llu %s centre (%.1f, %.1f) px  X_CO t = (%+.3f, %+.3f, %+.3f) m  "
+                "rot %.1f deg  rms %.2f px%s",
+                static_cast<unsigned long long>(obs.frame_sequence()), obs.status() == v1::FOUND ? "FOUND" : "AMBIGUOUS",
+                obs.centre().u_px(), obs.centre().v_px(), t.x(), t.y(), t.z(), aa.angle() * 180.0 / M_PI,
+                obs.reprojection_rms_px(), obs.status() == v1::FOUND ? "" : " (flip as likely)");
   return buf;
 }
 

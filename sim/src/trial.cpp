@@ -5,6 +5,7 @@
 #include <random>
 
 #include "vgrasp/control_client/behaviour.hpp"
+#include "vgrasp/control_client/vision_link.hpp"
 #include "vgrasp/proto/convert.hpp"
 #include "vgrasp/vision/marker_detector.hpp"
 #include "vgrasp/vision/pose_lm.hpp"
@@ -73,9 +74,9 @@ TrialResult run_trial(const control::RobotDescription& description, const TrialS
         obs.set_capture_time_ns(1);
         obs.set_publish_time_ns(1);
         obs.set_source_time_s(img.t_s);
-        if (obs.status() == v1::FOUND && proto::validate(obs).empty()) {
-          ++r.frames_found;
-          control_client::observe(behaviour, safety, description, {img.t_s, proto::from_proto(obs.x_co()), sequence},
+        if ((obs.status() == v1::FOUND || obs.status() == v1::AMBIGUOUS) && proto::validate(obs).empty()) {
+          r.frames_found += obs.status() == v1::FOUND;
+          control_client::observe(behaviour, safety, description, control_client::to_observation(obs, img.t_s),
                                   proto::observation_sigma(obs, camera.fx, camera.fy));
         }
       }

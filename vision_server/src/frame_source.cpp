@@ -10,6 +10,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "vgrasp/io/log.hpp"
 #include "vgrasp/net/session.hpp"
 #include "vgrasp/vision/renderer.hpp"
 #include "vgrasp/vision_server/sim_source.hpp"
@@ -98,23 +99,30 @@ class VideoSource final : public FrameSource {
 
 class ImageSequenceSource final : public FrameSource {
  public:
-  ImageSequenceSource(std::string spec, std::vector<cv::String> files, double fps, bool loop)
-      : spec_(std::move(spec)), files_(std::move(files)), pacer_(fps), loop_(loop) {}
+  ImageSequenceSource(std::string spec, std::vector<cv::String> files, double fps, bool loop, bool sequence)
+      : spec_(std::move(spec)), files_(std::move(files)), pacer_(fps), loop_(loop), sequence_(sequence),
+        unreadable_(files_.size(), false) {}
   std::optional<Frame> next() override {
     while (true) {
       if (index_ >= files_.size()) {
         if (!loop_) return std::nullopt;
         index_ = 0;
       }
-      const std::string path = files_[index_++];
-      cv::Mat img = cv::imread(path, cv::IMREAD_COLOR);
+      const std::size_t k = index_++;
+      if (unreadable_[k]) continue;  // known bad: skipped on every pass, counted once
+      cv::Mat img = cv::imread(files_[k], cv::IMREAD_COLOR);
       if (img.empty()) {
-        ++unreadable_;
-        if (unreadable_ >= files_.size()) return std::nullopt;
-        continue;  // skip unreadable files; the server logs dropped frames
+        unreadable_[k] = true;
+        ++unreadable_count_;
+        log::warn("--source {}: cannot read {} as an image; skipped", spec_, std::string(files_[k]));
+        if (unreadable_count_ >= files_.size()) return std::nullopt;
+        continue;
       }
       pacer_.wait();
-      return Frame{to_bgr(img), net::wall_time_ns()};
+      Frame f{to_bgr(img), net::wall_time_ns()};
+      f.independent = !sequence_;
+      f.name = files_[k];
+      return f;
     }
   }
   std::string name() const override { return spec_; }
@@ -124,8 +132,10 @@ class ImageSequenceSource final : public FrameSource {
   std::vector<cv::String> files_;
   Pacer pacer_;
   bool loop_;
+  bool sequence_;
+  std::vector<bool> unreadable_;
+  std::size_t unreadable_count_ = 0;
   std::size_t index_ = 0;
-  std::size_t unreadable_ = 0;
 };
 
 }  // namespace
@@ -151,7 +161,7 @@ std::unique_ptr<FrameSource> open_source(const std::string& spec, const SourceOp
     }
     std::sort(files.begin(), files.end());
     if (files.empty()) throw std::runtime_error("--source " + spec + ": no file matches the pattern");
-    return std::make_unique<ImageSequenceSource>(spec, std::move(files), o.fps, o.loop);
+    return std::make_unique<ImageSequenceSource>(spec, std::move(files), o.fps, o.loop, o.images_are_sequence);
   }
   if (starts("camera:")) {
     int index = -1;

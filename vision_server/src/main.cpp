@@ -50,6 +50,8 @@ int main(int argc, char** argv) {
   app.add_option("--fps", o.source_options.fps, "frame pacing for synthetic and file sources (0 = flat out)")
       ->capture_default_str();
   app.add_flag("--loop", o.source_options.loop, "restart video / image sources at their end");
+  app.add_flag("--track-images", o.source_options.images_are_sequence,
+               "images:: the files are frames of one sequence (track across them); by default each is independent");
   app.add_option("--seed", o.source_options.seed, "synthetic source noise seed")->capture_default_str();
   app.add_option("--hsv", hsv, "initial target range HMIN,HMAX,SMIN,SMAX,VMIN,VMAX (OpenCV scale; HMIN>HMAX wraps)");
   app.add_option("--pick", pick, "pick the target colour at pixel U,V of the first frame");

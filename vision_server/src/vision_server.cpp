@@ -31,7 +31,7 @@ void draw_detection(cv::Mat& canvas, const vision::CameraIntrinsics& cam, const 
                       cv::Vec3d(d.X_CO.translation().x(), d.X_CO.translation().y(), d.X_CO.translation().z()),
                       static_cast<float>(side_m));
     const Vec3 t = d.X_CO.translation();
-    cv::putText(canvas, fmt::format("FOUND  X_CO t = [{:.3f}, {:.3f}, {:.3f}] m", t.x(), t.y(), t.z()), {10, 20},
+    cv::putText(canvas, fmt::format("{}  X_CO t = [{:.3f}, {:.3f}, {:.3f}] m", d.pose_ambiguous ? "AMBIGUOUS" : "FOUND", t.x(), t.y(), t.z()), {10, 20},
                 cv::FONT_HERSHEY_SIMPLEX, 0.5, {0, 255, 0}, 1, cv::LINE_AA);
   } else {
     cv::putText(canvas, "LOST: " + d.lost_reason, {10, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {0, 0, 255}, 1, cv::LINE_AA);
@@ -210,6 +210,7 @@ void VisionServer::handle_set_target(const net::Session::Ptr& s, const v1::SetTa
     range = pick.range;
     std::lock_guard lock(mutex_);
     new_pick_ = pick;
+    new_pick_px_ = Vec2(u, v);
   }
   {
     std::lock_guard lock(mutex_);
@@ -257,7 +258,12 @@ void VisionServer::pipeline_loop() {
         config.hsv = range_;
         adapt.reset();
         if (new_pick_ && options_.adapt_to_lighting) adapt = vision::make_adapt_state(*new_pick_);
+        // The click also says which square: the next full-frame searches take the one
+        // under it, until it is found.
+        config.click_px = new_pick_ ? new_pick_px_ : std::nullopt;
+        if (new_pick_) workspace.reset_tracking();
         new_pick_.reset();
+        new_pick_px_.reset();
       } else if (seq == 0) {
         config.hsv = range_;
       }
@@ -297,6 +303,7 @@ void VisionServer::pipeline_loop() {
         const auto pick = vision::hsv_range_from_pick(frame->bgr, static_cast<int>(std::lround(u)),
                                                       static_cast<int>(std::lround(v)), options_.pick_options);
         config.hsv = pick.range;
+        config.click_px = Vec2(u, v);
         adapt.reset();
         if (options_.adapt_to_lighting) adapt = vision::make_adapt_state(pick);
         workspace.reset_tracking();
@@ -308,11 +315,15 @@ void VisionServer::pipeline_loop() {
         log::warn("pick at {},{}: {}; keeping the current range", u, v, e.what());
       }
     }
+    if (frame->independent) workspace.reset_tracking();  // a photo unrelated to the last
     if (options_.thesis_pipeline) {
       naive.range = config.hsv;
       d = vision::detect_marker_naive(frame->bgr, camera, naive);
     } else {
       vision::detect_marker(frame->bgr, camera, config, workspace, d);
+      // A click picks among candidates until the track has its square; a photo's click is
+      // for that photo.
+      if (d.found || frame->independent) config.click_px.reset();
     }
     if (adapt && d.found && !adapt->gave_up) {
       if (vision::adapt_hsv_range(frame->bgr, d.corners_px, options_.adapt_options, *adapt)) {
@@ -341,7 +352,7 @@ void VisionServer::pipeline_loop() {
     obs->set_camera_frame_id(camera.frame_id);
     obs->set_publish_time_ns(net::wall_time_ns());
     ++stats_.frames;
-    if (d.found) ++stats_.found;
+    if (d.found && !d.pose_ambiguous) ++stats_.found;
     server_.post_broadcast(std::move(e), net::Conflation::kObservation);
   }
 }

@@ -69,11 +69,18 @@ struct Blob {
 // Another same-colour blob of comparable size right next to the largest: the square is
 // probably cut in parts by an occluder.
 bool split_blob(const Blob& blob, const Blob& other, double max_ratio) {
-  if (other.count < max_ratio * blob.count) return false;
+  // A larger neighbour is checked as a candidate of its own; this blob, if a strip cut
+  // off a marker, fails the square checks (its cut edge borders the occluder).
+  if (other.count < max_ratio * blob.count || other.count > blob.count) return false;
+  // The parts of one marker share its colour; a neighbour of another colour (darker wood,
+  // another object) is not a part of it.
+  const Vec3 a(blob.sb / blob.count, blob.sg / blob.count, blob.sr / blob.count);
+  const Vec3 b(other.sb / other.count, other.sg / other.count, other.sr / other.count);
+  if ((a - b).norm() > 0.25 * std::max(a.norm(), 1.0)) return false;
   const double gap_i = std::max({0, other.i0 - blob.i1, blob.i0 - other.i1});
   const double gap_j = std::max({0, other.j0 - blob.j1, blob.j0 - other.j1});
   const double size = std::max(blob.i1 - blob.i0, blob.j1 - blob.j0) + 1;
-  return std::max(gap_i, gap_j) < 0.5 * size;
+  return std::max(gap_i, gap_j) < 0.25 * size;
 }
 
 struct Grid {
@@ -84,9 +91,12 @@ struct Grid {
 };
 
 // Thresholds the window on a grid and labels 8-connected components; returns the largest
-// blob and the largest other blob adjacent (within `near_px`) to it, by count.
+// blob and the second largest (anywhere in the window), by count, and (`all`) every blob
+// of at least `all_min_count` samples.
 void threshold_and_label(const cv::Mat& img, const Grid& g, const HsvTest& t, const std::uint8_t* lut, bool clean,
-                         MarkerWorkspace& ws, Blob& best, Blob& second) {
+                         MarkerWorkspace& ws, Blob& best, Blob& second, std::vector<Blob>* all = nullptr,
+                         int all_min_count = 1) {
+  if (all) all->clear();
   const size_t n = static_cast<size_t>(g.gw) * g.gh;
   ws.mask.resize(n);
   ws.label.assign(n, -1);
@@ -165,6 +175,7 @@ void threshold_and_label(const cv::Mat& img, const Grid& g, const HsvTest& t, co
         }
       }
       ++next;
+      if (all && b.count >= all_min_count) all->push_back(b);
       if (b.count > best.count) {
         second = best;
         best = b;
@@ -456,8 +467,11 @@ bool finish(const cv::Mat& img, const CameraIntrinsics& cam, const MarkerDetecto
   std::array<Vec2, 4> hc = quad;
   for (int k = 0; k < 4 && run_harris; ++k) {
     const Vec2 outward = (quad[k] - centre).normalized() * (0.7 * step);
-    if (!harris_peak(img, ch, quad[k] + outward, R, hc[k]))
-      return set_reason(out, "corner %.0f: no Harris response (at the image border?)", k + 1), false;
+    if (!harris_peak(img, ch, quad[k] + outward, R, hc[k])) {
+      // No positive response (blur, noise, a blunt corner) or the window reaches past the
+      // image: the outline's corner is the first estimate; the edge lines decide.
+      hc[k] = quad[k];
+    }
   }
   tm.t_corners += us_since(t0);
   t0 = Clock::now();
@@ -543,6 +557,38 @@ bool finish(const cv::Mat& img, const CameraIntrinsics& cam, const MarkerDetecto
     if ((px[k] - hc[k]).norm() > std::max(2.0 * step + 4.0, 0.3 * adj))
       return set_reason(out, "corner %.0f moved %.1f px in refinement (not a clean corner)", k + 1, (px[k] - hc[k]).norm()), false;
   }
+  // The surround: a marker lies on one surface, so just outside each edge the colour is
+  // the same; an edge bordering something else (an occluder's edge, another object) is
+  // not the marker's edge.
+  {
+    std::array<Vec3, 4> side_bgr;
+    for (int k = 0; k < 4; ++k) {
+      const Vec2 P = px[k], Q = px[(k + 1) % 4];
+      const Vec2 e = (Q - P).normalized();
+      const Vec2 n_out_dir(e.y(), -e.x());
+      const double off = std::max(3.0, 0.08 * (Q - P).norm()) + cfg.pose.sigma_floor_px;
+      Vec3 acc = Vec3::Zero();
+      int n = 0;
+      for (double t : {0.2, 0.35, 0.5, 0.65, 0.8}) {
+        const Vec2 p = P + t * (Q - P) + n_out_dir * off;
+        const int x = static_cast<int>(std::lround(p.x())), y = static_cast<int>(std::lround(p.y()));
+        if (x < 0 || y < 0 || x >= W || y >= H) continue;
+        const std::uint8_t* q = img.ptr<std::uint8_t>(y) + 3 * x;
+        acc += Vec3(q[0], q[1], q[2]);
+        ++n;
+      }
+      if (n == 0) return set_reason(out, "edge %.0f: no surround inside the image", k + 1), false;
+      side_bgr[k] = acc / n;
+    }
+    for (int k = 0; k < 4; ++k) {
+      const Vec3 others = (side_bgr[(k + 1) % 4] + side_bgr[(k + 2) % 4] + side_bgr[(k + 3) % 4]) / 3;
+      const double d = (side_bgr[k] - others).norm() / contrast;
+      if (d > cfg.max_surround_change)
+        return set_reason(out, "edge %.0f borders another surface (surround differs by %.0f%% of the contrast: occluded?)",
+                          k + 1, 100 * d),
+               false;
+    }
+  }
   tm.t_refine += us_since(t0);
   t0 = Clock::now();
 
@@ -564,9 +610,21 @@ bool finish(const cv::Mat& img, const CameraIntrinsics& cam, const MarkerDetecto
     out.corners_px[k] = px[src];
     corners_n[k] = Vec2(ideal[src].x() / cam.fx, ideal[src].y() / cam.fy);
   }
-  // 5. pose.
+  // 5. pose. The previous pose decides between the two branches only when this square is
+  // where the track predicted it (else the prior belongs to another view).
   std::optional<Pose> prior;
-  if (pred && ws.have_prev) prior = ws.prev_X_CO;
+  bool prior_verified = false;
+  if (pred && ws.have_prev) {
+    double e = 0, side = 0;
+    for (int k = 0; k < 4; ++k) {
+      e += (out.corners_px[k] - (*pred)[k]).norm() / 4;
+      side = std::max(side, (out.corners_px[(k + 1) % 4] - out.corners_px[k]).norm());
+    }
+    if (e <= std::max(cfg.prior_max_corner_px, cfg.prior_max_corner_frac * side)) {
+      prior = ws.prev_X_CO;
+      prior_verified = !ws.prev_ambiguous;
+    }
+  }
   const PoseLmResult pr = estimate_square_pose(corners_n, cfg.marker_side_m, cam.fx, cam.fy, prior, cfg.pose);
   tm.t_pose += us_since(t0);
   if (!pr.ok) return set_reason(out, "pose estimation failed (degenerate corners)"), false;
@@ -592,6 +650,19 @@ bool finish(const cv::Mat& img, const CameraIntrinsics& cam, const MarkerDetecto
   out.covariance = pr.covariance;
   out.ambiguity_ratio = pr.ambiguity_ratio;
   out.edge_fit_rms_px = worst_rms;
+  out.X_CO_alternative = pr.X_CO_other;
+  out.alternative_rms_px = pr.other_rms_px;
+  out.alternative_angle_deg = pr.has_other ? rotation_angle_between(pr.X_CO, pr.X_CO_other) * 180 / M_PI : 0.0;
+  // The planar flip: the other branch explains the corners about as well and turns the
+  // marker noticeably. A verified track decides; otherwise the pose is ambiguous.
+  // "About as well": the other branch's squared residuals exceed the chosen one's by less
+  // than ambiguity_sigmas² corner variances, the corner sigma taken as the largest of the
+  // floor, the worst edge-line residual and what the pose residual itself implies (with
+  // 2 degrees of freedom the pose residual alone is often far below the real noise).
+  const double sigma = std::max({cfg.pose.sigma_floor_px, worst_rms, std::sqrt(2.0) * pr.reprojection_rms_px});
+  const double excess = 4.0 * (pr.other_rms_px * pr.other_rms_px - pr.reprojection_rms_px * pr.reprojection_rms_px);
+  out.pose_ambiguous = pr.has_other && !prior_verified && out.alternative_angle_deg > cfg.ambiguity_min_angle_deg &&
+                       excess < cfg.ambiguity_sigmas * cfg.ambiguity_sigmas * sigma * sigma;
   return true;
 }
 
@@ -623,35 +694,42 @@ bool track_fast(const cv::Mat& img, const CameraIntrinsics& cam, const MarkerDet
   return finish(img, cam, cfg, ws, pred, c_in, false, 2, &pred, out, tm);
 }
 
-// The pipeline inside `win` (full image or tracking window). `full` = full-frame search.
-bool detect_in(const cv::Mat& img, const CameraIntrinsics& cam, const MarkerDetectorConfig& cfg, MarkerWorkspace& ws,
-               const HsvTest& test, Window win, bool full, double expected_side_px, const std::array<Vec2, 4>* pred,
-               MarkerDetection& out, Attempt& tm) {
+// Blob lists reused between frames (one per thread, like the workspace's buffers).
+std::vector<Blob>& frame_blobs() {
+  thread_local std::vector<Blob> v;
+  return v;
+}
+std::vector<Blob>& window_blobs() {
+  thread_local std::vector<Blob> v;
+  return v;
+}
+
+// The largest blob of `all` (other than `blob`) touching it or within half its size.
+Blob largest_adjacent(const Blob& blob, const std::vector<Blob>& all) {
+  Blob best;
+  for (const Blob& o : all) {
+    if (o.seed == blob.seed || o.count <= best.count) continue;
+    const double gap_i = std::max({0, o.i0 - blob.i1, blob.i0 - o.i1});
+    const double gap_j = std::max({0, o.j0 - blob.j1, blob.j0 - o.j1});
+    const double size = std::max(blob.i1 - blob.i0, blob.j1 - blob.j0) + 1;
+    if (std::max(gap_i, gap_j) < 0.5 * size) best = o;
+  }
+  return best;
+}
+
+// Segments `win` (a candidate's box, or the tracking window) and finishes the square.
+// `candidate`: the full-frame search's window around one blob.
+bool segment_in(const cv::Mat& img, const CameraIntrinsics& cam, const MarkerDetectorConfig& cfg, MarkerWorkspace& ws,
+                const HsvTest& test, Window win, bool candidate, double expected_side_px,
+                const std::array<Vec2, 4>* pred, MarkerDetection& out, Attempt& tm) {
   const int W = img.cols, H = img.rows;
   auto t0 = Clock::now();
   Blob blob, other;
-  if (full) {
-    // 1. find: decimated full-frame search.
-    Grid g{win, cfg.find_step_px, cfg.find_step_px / 2, (win.x1 - win.x0) / cfg.find_step_px,
-           (win.y1 - win.y0) / cfg.find_step_px};
-    threshold_and_label(img, g, test, ws.lut.data(), false, ws, blob, other);
-    tm.t_find += us_since(t0);
-    if (blob.count == 0) return set_reason(out, "no pixels in the HSV range"), false;
-    if (blob.count < cfg.min_blob_samples)
-      return set_reason(out, "largest blob too small (%.0f samples < %.0f)", blob.count, cfg.min_blob_samples), false;
-    if (split_blob(blob, other, cfg.max_split_ratio))
-      return set_reason(out, "blob split in parts (occluded?): second part %.0f%% of the largest", 100.0 * other.count / blob.count), false;
-    const int m = cfg.find_step_px + 2;
-    win = Window{std::max(0, g.px(blob.i0) - m), std::max(0, g.py(blob.j0) - m), std::min(W, g.px(blob.i1) + m + 1),
-                 std::min(H, g.py(blob.j1) + m + 1)};
-    expected_side_px = std::min(win.x1 - win.x0, win.y1 - win.y0);
-    t0 = Clock::now();
-  }
   // 2. segment at a step fitted to the blob size.
   const int step = std::clamp(static_cast<int>(expected_side_px / 20), 1, 4);
   Grid g{win, step, step / 2, (win.x1 - win.x0) / step, (win.y1 - win.y0) / step};
   if (g.gw < 3 || g.gh < 3) return set_reason(out, "search window too small"), false;
-  threshold_and_label(img, g, test, nullptr, cfg.thesis_morphology, ws, blob, other);
+  threshold_and_label(img, g, test, nullptr, cfg.thesis_morphology, ws, blob, other, &window_blobs(), 2);
   if (blob.count < 6) return set_reason(out, "no blob in the search window (%.0f samples)", blob.count), false;
   const bool touches = blob.i0 == 0 || blob.j0 == 0 || blob.i1 == g.gw - 1 || blob.j1 == g.gh - 1;
   if (touches) {
@@ -659,8 +737,9 @@ bool detect_in(const cv::Mat& img, const CameraIntrinsics& cam, const MarkerDete
                                  (blob.i1 == g.gw - 1 && g.px(g.gw - 1) + step >= W) ||
                                  (blob.j1 == g.gh - 1 && g.py(g.gh - 1) + step >= H);
     if (at_image_border) return set_reason(out, "square touches the image border"), false;
-    if (!full) return set_reason(out, "square leaves the tracking window"), false;
+    if (!candidate) return set_reason(out, "square leaves the tracking window"), false;
   }
+  other = largest_adjacent(blob, window_blobs());
   if (split_blob(blob, other, cfg.max_split_ratio))
     return set_reason(out, "blob split in parts (occluded?): second part %.0f%% of the largest", 100.0 * other.count / blob.count), false;
   // Boundary samples → convex hull → quadrilateral.
@@ -682,6 +761,13 @@ bool detect_in(const cv::Mat& img, const CameraIntrinsics& cam, const MarkerDete
   if (solidity < cfg.min_solidity) return set_reason(out, "blob not convex (solidity %.2f < %.2f)", solidity, cfg.min_solidity), false;
   std::array<Vec2, 4> quad;
   if (!quad_from_hull(ws.hull, quad)) return set_reason(out, "blob has no quadrilateral outline"), false;
+  // The sampling lattice may miss the last pixels before the border: a corner within a
+  // step of it may be cut off.
+  for (const Vec2& c : quad) {
+    const double m = step + cfg.border_margin_px;
+    if (c.x() < m || c.y() < m || c.x() > W - 1 - m || c.y() > H - 1 - m)
+      return set_reason(out, "square touches the image border"), false;
+  }
   const double quad_area = polygon_area(quad);
   // Hull vertices sit on the sampling lattice: corners are cut by up to ~step px, so the
   // 4-corner quad loses ~step/side of the hull's area even for a perfect square.
@@ -693,6 +779,120 @@ bool detect_in(const cv::Mat& img, const CameraIntrinsics& cam, const MarkerDete
 
   const Vec3 c_in(blob.sb / blob.count, blob.sg / blob.count, blob.sr / blob.count);
   return finish(img, cam, cfg, ws, quad, c_in, true, step, pred, out, tm);
+}
+
+bool inside_quad(const std::array<Vec2, 4>& q, const Vec2& p) {
+  for (int k = 0; k < 4; ++k)
+    if (cross2(q[(k + 1) % 4] - q[k], p - q[k]) < 0) return false;  // clockwise in y-down = positive cross
+  return true;
+}
+
+double quad_area_px(const std::array<Vec2, 4>& q) { return std::abs(polygon_area(q)); }
+
+// Full-frame search: every same-colour blob large enough is a candidate (largest first, at
+// most cfg.max_candidates); each is segmented and checked on its own, and the square is
+// chosen among those that pass: the one under the operator's click, else the one nearest
+// the previous detection, else the only one, else the largest if it is clearly larger
+// (cfg.min_candidate_area_ratio); otherwise LOST (ambiguous candidates).
+bool detect_full(const cv::Mat& img, const CameraIntrinsics& cam, const MarkerDetectorConfig& cfg, MarkerWorkspace& ws,
+                 const HsvTest& test, const std::array<Vec2, 4>* pred, MarkerDetection& out, Attempt& tm) {
+  const int W = img.cols, H = img.rows;
+  const auto t0 = Clock::now();
+  const Window full{0, 0, W, H};
+  Grid g{full, cfg.find_step_px, cfg.find_step_px / 2, W / cfg.find_step_px, H / cfg.find_step_px};
+  Blob blob, other;
+  threshold_and_label(img, g, test, ws.lut.data(), false, ws, blob, other, &frame_blobs(), 1);
+  tm.t_find += us_since(t0);
+  if (blob.count == 0) return set_reason(out, "no pixels in the HSV range"), false;
+  if (blob.count < cfg.min_blob_samples)
+    return set_reason(out, "largest blob too small (%.0f samples < %.0f)", blob.count, cfg.min_blob_samples), false;
+  const std::vector<Blob>& all = frame_blobs();  // segment_in uses window_blobs()
+  // Cheap filters first: a blob reaching the image border cannot be a whole square, and a
+  // square fills at least a third of its bounding box at any rotation and tilt to 60°.
+  std::vector<Blob> cands;
+  int at_border = 0, sparse = 0;
+  for (const Blob& b : all) {
+    if (b.count < cfg.min_blob_samples) continue;
+    if (b.i0 == 0 || b.j0 == 0 || b.i1 == g.gw - 1 || b.j1 == g.gh - 1) {
+      ++at_border;
+      continue;
+    }
+    if (b.count < 0.3 * (b.i1 - b.i0 + 1) * (b.j1 - b.j0 + 1)) {
+      ++sparse;
+      continue;
+    }
+    cands.push_back(b);
+  }
+  if (cands.empty()) {
+    if (at_border > 0) return set_reason(out, "square touches the image border"), false;
+    return set_reason(out, "no compact blob (%.0f sparse)", sparse), false;
+  }
+  std::sort(cands.begin(), cands.end(), [](const Blob& a, const Blob& b) { return a.count > b.count; });
+  if (static_cast<int>(cands.size()) > cfg.max_candidates) cands.resize(static_cast<size_t>(cfg.max_candidates));
+  struct Passed {
+    MarkerDetection d;
+    double area = 0;
+  };
+  std::vector<Passed> passed;
+  std::string first_reason, click_reason;
+  MarkerDetection trial;
+  for (size_t c = 0; c < cands.size(); ++c) {
+    const Blob& b = cands[c];
+    const bool under_click = cfg.click_px && cfg.click_px->x() >= g.px(b.i0) - g.step &&
+                             cfg.click_px->x() <= g.px(b.i1) + g.step && cfg.click_px->y() >= g.py(b.j0) - g.step &&
+                             cfg.click_px->y() <= g.py(b.j1) + g.step;
+    const Blob adj = largest_adjacent(b, all);
+    if (split_blob(b, adj, cfg.max_split_ratio)) {
+      set_reason(trial, "blob split in parts (occluded?): second part %.0f%% of the largest", 100.0 * adj.count / b.count);
+    } else {
+      const int m = cfg.find_step_px + 2;
+      const Window win{std::max(0, g.px(b.i0) - m), std::max(0, g.py(b.j0) - m), std::min(W, g.px(b.i1) + m + 1),
+                       std::min(H, g.py(b.j1) + m + 1)};
+      const double expected = std::min(win.x1 - win.x0, win.y1 - win.y0);
+      trial.lost_reason.clear();
+      if (segment_in(img, cam, cfg, ws, test, win, true, expected, pred, trial, tm)) {
+        passed.push_back({trial, quad_area_px(trial.corners_px)});
+        continue;
+      }
+    }
+    if (c == 0) first_reason = trial.lost_reason;
+    if (under_click && click_reason.empty()) click_reason = trial.lost_reason;
+  }
+  if (passed.empty()) {
+    out.lost_reason = !click_reason.empty() ? click_reason : first_reason.empty() ? trial.lost_reason : first_reason;
+    if (cands.size() > 1) out.lost_reason += " (and " + std::to_string(cands.size() - 1) + " other candidates failed)";
+    return false;
+  }
+  int chosen = -1;
+  if (cfg.click_px) {
+    for (size_t k = 0; k < passed.size(); ++k)
+      if (inside_quad(passed[k].d.corners_px, *cfg.click_px)) chosen = static_cast<int>(k);
+    if (chosen < 0) {
+      out.lost_reason = "no square at the operator's click (" + std::to_string(passed.size()) + " elsewhere)";
+      return false;
+    }
+  } else if (pred) {
+    double best = 1e300;
+    for (size_t k = 0; k < passed.size(); ++k) {
+      const Vec2 c = (passed[k].d.corners_px[0] + passed[k].d.corners_px[2]) / 2;
+      const double e = (c - ((*pred)[0] + (*pred)[2]) / 2).norm();
+      if (e < best) best = e, chosen = static_cast<int>(k);
+    }
+  } else {
+    std::sort(passed.begin(), passed.end(), [](const Passed& a, const Passed& b) { return a.area > b.area; });
+    if (passed.size() == 1 || passed[0].area >= cfg.min_candidate_area_ratio * passed[1].area) {
+      chosen = 0;
+    } else {
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "%zu candidate squares of similar size (areas %.0f and %.0f px): click one",
+                    passed.size(), passed[0].area, passed[1].area);
+      out.lost_reason = buf;
+      return false;
+    }
+  }
+  out = passed[static_cast<size_t>(chosen)].d;
+  out.candidates = static_cast<int>(passed.size());
+  return true;
 }
 
 }  // namespace
@@ -745,6 +945,11 @@ void detect_marker(const cv::Mat& bgr, const CameraIntrinsics& cam, const Marker
   out.reprojection_rms_px = 0;
   out.ambiguity_ratio = 0;
   out.edge_fit_rms_px = 0;
+  out.candidates = 0;
+  out.pose_ambiguous = false;
+  out.X_CO_alternative = Pose::Identity();
+  out.alternative_rms_px = 0;
+  out.alternative_angle_deg = 0;
   out.covariance.setZero();
   out.X_CO = Pose::Identity();
   out.corners_px.fill(Vec2::Zero());
@@ -788,21 +993,21 @@ void detect_marker(const cv::Mat& bgr, const CameraIntrinsics& cam, const Marker
     if (!ok && win.x1 - win.x0 > 8 && win.y1 - win.y0 > 8) {
       double min_side = 1e9;
       for (int k = 0; k < 4; ++k) min_side = std::min(min_side, (pred[(k + 1) % 4] - pred[k]).norm());
-      ok = detect_in(bgr, cam, cfg, ws, test, win, false, min_side, &pred, out, tm);
+      ok = segment_in(bgr, cam, cfg, ws, test, win, false, min_side, &pred, out, tm);
       out.tracked = ok;
     }
   }
   if (!ok) {
     const bool had_prev = cfg.tracking && ws.have_prev;
     std::array<Vec2, 4> prev = ws.prev_corners;
-    ok = detect_in(bgr, cam, cfg, ws, test, Window{0, 0, cam.width, cam.height}, true, 0, had_prev ? &prev : nullptr,
-                   out, tm);
+    ok = detect_full(bgr, cam, cfg, ws, test, had_prev ? &prev : nullptr, out, tm);
   }
   if (ok) {
     ws.prev2_corners = ws.prev_corners;
     ws.have_prev2 = ws.have_prev;
     ws.prev_corners = out.corners_px;
     ws.prev_X_CO = out.X_CO;
+    ws.prev_ambiguous = out.pose_ambiguous;
     ws.have_prev = true;
   } else {
     ws.reset_tracking();

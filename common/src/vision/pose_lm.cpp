@@ -65,8 +65,9 @@ double refine_pose_lm(const std::array<Vec3, 4>& points_O, const std::array<Vec2
         accepted = true;
         pose_residuals_jacobian(points_O, corners_n, fx, fy, X_CO, r, &J);
         if (converged) {
-          it = opt.max_iterations;
-          break;
+          if (iterations) *iterations = it + 1;
+          if (JtJ_out) *JtJ_out = J.transpose() * J;
+          return std::sqrt(cost / 4.0);
         }
       } else {
         lambda *= 10;
@@ -140,7 +141,15 @@ PoseLmResult estimate_square_pose(const std::array<Vec2, 4>& corners_n, double s
   out.X_CO = c.X;
   out.reprojection_rms_px = c.rms;
   out.iterations = c.its;
-  out.other_rms_px = cands.size() > 1 ? cands[other].rms : c.rms;
+  out.other_rms_px = c.rms;
+  for (size_t k = 0; k < cands.size(); ++k) {
+    if (k == chosen || rotation_angle_between(cands[k].X, c.X) < M_PI / 180) continue;
+    if (!out.has_other || cands[k].rms < out.other_rms_px) {
+      out.has_other = true;
+      out.X_CO_other = cands[k].X;
+      out.other_rms_px = cands[k].rms;
+    }
+  }
   out.ambiguity_ratio = cands.size() > 1 ? cands[best].rms / std::max(cands[other].rms, 1e-12) : 0.0;
   // sigma² from the residuals (2N − 6 = 2 degrees of freedom), floored.
   const double ssr = 4.0 * c.rms * c.rms;

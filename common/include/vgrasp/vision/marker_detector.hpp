@@ -37,6 +37,7 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -64,6 +65,27 @@ struct MarkerDetectorConfig {
   double min_edge_support = 0.75;   ///< fraction of scans with a clean contrast step
   double max_reprojection_rms_px = 0.6;  ///< a clean square fits to ~0.05 px
   double max_split_ratio = 0.2;     ///< another same-colour blob this large, adjacent → LOST
+  /// The colour just outside one edge may differ from the other edges' by this fraction of
+  /// the inside/outside contrast (a marker lies on one surface; more = occluder's edge).
+  double max_surround_change = 0.3;
+  int max_candidates = 8;           ///< blobs tried by the full-frame search, largest first
+  /// Without a click or a track, the largest passing square is taken only when its area is
+  /// at least this multiple of the next one's; else LOST (ambiguous candidates).
+  double min_candidate_area_ratio = 2.0;
+  /// The operator's click (pixels): the full-frame search takes the square under it, or
+  /// none. Unset: no click.
+  std::optional<Vec2> click_px;
+  /// The previous pose picks the IPPE branch only when the corners are within
+  /// max(prior_max_corner_px, prior_max_corner_frac · side) of the track's prediction.
+  double prior_max_corner_px = 4.0;
+  double prior_max_corner_frac = 0.15;
+  /// Pose ambiguity (the planar flip): the other branch turns the marker by more than
+  /// ambiguity_min_angle_deg and its summed squared residuals exceed the chosen one's by
+  /// less than ambiguity_sigmas² corner variances (the corner sigma from the edge fits), with
+  /// no verified track to decide → MarkerDetection::pose_ambiguous. 4 sigmas: no wrong
+  /// branch published in 1000 cluttered views (tuning seeds; 21 % ambiguous).
+  double ambiguity_min_angle_deg = 5.0;
+  double ambiguity_sigmas = 4.0;
   bool thesis_morphology = false;   ///< opening + dilation 3×3 before labelling (see above)
   bool tracking = true;
   double roi_margin_frac = 0.35;    ///< tracking window margin, fraction of the marker side
@@ -87,6 +109,7 @@ struct MarkerWorkspace {
   bool have_prev = false, have_prev2 = false;
   std::array<Vec2, 4> prev_corners{}, prev2_corners{};
   Pose prev_X_CO = Pose::Identity();
+  bool prev_ambiguous = false;      ///< the previous pose was ambiguous (a weak prior)
   int frames_since_full = 0;
   void reset_tracking() { have_prev = have_prev2 = false; }
 };

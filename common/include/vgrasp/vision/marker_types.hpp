@@ -45,7 +45,15 @@ struct MarkerDetection {
   Pose X_CO = Pose::Identity();      ///< marker in camera, metres
   double reprojection_rms_px = 0;
   Mat6 covariance = Mat6::Zero();    ///< of [t (m); rotation vector (rad)], camera frame
-  double ambiguity_ratio = 0;        ///< error of best / error of second pose solution (0..1)
+  double ambiguity_ratio = 0;        ///< RMS of the better / RMS of the other pose solution (0..1)
+  /// The other pose solution (the planar flip) and its reprojection RMS; how far it turns
+  /// the marker from X_CO. pose_ambiguous: it fits about as well and nothing decided
+  /// between them (fast detector only; see MarkerDetectorConfig::ambiguity_*).
+  Pose X_CO_alternative = Pose::Identity();
+  double alternative_rms_px = 0;
+  double alternative_angle_deg = 0;
+  bool pose_ambiguous = false;
+  int candidates = 0;                ///< squares that passed every check in the full-frame search
   StageTimes stage_times;
   // Added by the fast detector (marker_detector.hpp); zero/false from other detectors.
   bool tracked = false;              ///< found inside the tracking window (no full-frame search)

@@ -30,11 +30,15 @@ struct PoseLmResult {
   bool ok = false;              ///< false only for degenerate input (then X_CO is identity)
   Pose X_CO = Pose::Identity();
   double reprojection_rms_px = 0;
-  double ambiguity_ratio = 0;   ///< RMS of the chosen / RMS of the other branch (0..1 when best chosen)
-  double other_rms_px = 0;      ///< RMS of the other IPPE branch after refinement
+  double ambiguity_ratio = 0;   ///< RMS of the better / RMS of the worse IPPE branch (0..1)
+  /// The best solution other than X_CO (turned by more than 1° from it), refined, and its
+  /// RMS; has_other false when there is none (then other_rms_px = reprojection_rms_px).
+  bool has_other = false;
+  Pose X_CO_other = Pose::Identity();
+  double other_rms_px = 0;
   bool used_prior = false;      ///< the prior decided between the two branches
   Mat6 covariance = Mat6::Zero();
-  int iterations = 0;
+  int iterations = 0;           ///< LM iterations of the chosen solution
 };
 
 /// Refines X_CO in place by LM on normalised observations (fx, fy scale residuals to pixels).

@@ -208,9 +208,9 @@ class Behaviour {
 
 /// Hands an observation to the behaviour and, when the behaviour accepted it (not
 /// rejected by its jump gate), to the safety layer with the object's pose in W
-/// (odometry and neck from `robot`, the filter itself) and its 1-σ uncertainty. An
-/// observation whose time the safety layer refuses (ahead of the robot's clock, or
-/// older than the newest accepted) reaches neither.
+/// (odometry and neck from the robot's state at capture) and its 1-σ uncertainty. An
+/// observation whose time the safety layer refuses (ahead of the robot's clock, or older
+/// than the newest accepted) reaches neither.
 void observe(Behaviour& behaviour, control::SafetyFilter& safety, const control::RobotDescription& description,
              const Observation& obs, control::PoseSigma sigma);
 

@@ -16,8 +16,10 @@
 #include <optional>
 #include <string>
 
-#include "vgrasp/net/client.hpp"
+#include "vgrasp/control_client/behaviour.hpp"
 #include "vgrasp/io/log.hpp"
+#include "vgrasp/net/client.hpp"
+#include "vgrasp/proto/convert.hpp"
 
 namespace vgrasp::control_client {
 
@@ -59,6 +61,14 @@ struct ObservationTiming {
 inline double capture_robot_time(const v1::MarkerObservation& obs, const ObservationTiming& timing, double robot_now_s,
                                  bool lockstep) {
   return lockstep ? obs.source_time_s() : robot_now_s - timing.age_s;
+}
+
+/// The behaviour's view of a FOUND or AMBIGUOUS observation captured at robot time
+/// `t_s`. For AMBIGUOUS, the server's choice of the two solutions (its track keeps it
+/// consistent; choosing per frame by the face being vertical made the pose hop between
+/// them in the trials).
+inline Observation to_observation(const v1::MarkerObservation& obs, double t_s) {
+  return Observation{t_s, proto::from_proto(obs.x_co()), obs.frame_sequence()};
 }
 
 class VisionLink {

@@ -20,6 +20,9 @@ struct Frame {
   cv::Mat bgr;                     ///< CV_8UC3
   std::int64_t capture_time_ns = 0;  ///< wall clock, Unix epoch
   double source_time_s = 0.0;      ///< on the source's own clock (simulator seconds), 0 if none
+  /// Unrelated to the previous frame (a folder of photos): no tracking state carries over.
+  bool independent = false;
+  std::string name;                ///< the file it came from, when it came from one
 };
 
 class FrameSource {
@@ -37,6 +40,9 @@ class FrameSource {
 struct SourceOptions {
   double fps = 30.0;       ///< pacing for synthetic / files; 0 = as fast as possible
   bool loop = false;       ///< restart video / image sequence at the end
+  /// images:: the files are frames of one sequence (tracking carries over); by default
+  /// each image is independent.
+  bool images_are_sequence = false;
   std::uint64_t seed = 1;  ///< synthetic noise
   double connect_timeout_s = 10.0;  ///< sim://: wait this long for the simulator's CameraInfo
   /// sim://: the simulator's token and TLS (--source-auth-token-file, --source-tls-*).

@@ -96,6 +96,7 @@ class VisionServer {
   mutable std::mutex mutex_;  // guards range_, latest_frame_, camera_ (pipeline ↔ io thread)
   vision::HsvRange range_;
   std::optional<vision::PickResult> new_pick_;  // handed from a SetTarget pick to the pipeline
+  std::optional<Vec2> new_pick_px_;             // and where it was
   std::uint64_t range_revision_ = 0;
   cv::Mat latest_frame_;
   VisionServerStats stats_;

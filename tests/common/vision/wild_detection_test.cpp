@@ -1,0 +1,174 @@
+// The detector on cluttered scenes it was not tuned on (wild_scenes.hpp, seeds from
+// 100001: the tuning seeds are 1–1000), each image on its own (no tracking state), default
+// settings: no wrong pose published, nothing published where no whole marker is, and the
+// found share above a floor set from the measured rate (bench/vision/wild_eval).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <vector>
+
+#include "vgrasp/vision/marker_detector.hpp"
+#include "vgrasp/vision/pose_lm.hpp"
+#include "vgrasp/vision/target_selection.hpp"
+#include "vgrasp/vision/wild_scenes.hpp"
+
+namespace vgrasp::vision {
+namespace {
+
+constexpr std::uint64_t kHeldOut = 100001;
+constexpr int kViews = 80;
+
+struct Tally {
+  int n = 0, found = 0, ambiguous = 0, wrong = 0;
+  std::vector<double> corner_px;
+};
+
+Tally run(WildKind kind, bool click, int tolerated_false_found = 0) {
+  const CameraIntrinsics cam = default_synthetic_camera();
+  RenderWorkspace rws;
+  MarkerWorkspace ws;
+  Tally t;
+  for (int k = 0; k < kViews; ++k) {
+    const WildScene sc = sample_wild_scene(kHeldOut + k, kind, cam);
+    const WildRender r = render_wild_scene(cam, sc, rws);
+    MarkerDetectorConfig cfg;
+    cfg.marker_side_m = sc.scene.marker_side_m;
+    if (click) {
+      cfg.hsv = hsv_range_from_pick(r.image, static_cast<int>(std::lround(r.click_px.x())),
+                                    static_cast<int>(std::lround(r.click_px.y())))
+                    .range;
+      cfg.click_px = r.click_px;
+    }
+    ws.reset_tracking();
+    const MarkerDetection d = detect_marker(r.image, cam, cfg, ws);
+    ++t.n;
+    if (!d.found) continue;
+    if (d.pose_ambiguous) {
+      ++t.ambiguous;
+      continue;
+    }
+    ++t.found;
+    if (kind != WildKind::kVisible) {
+      ++t.wrong;
+      if (t.wrong > tolerated_false_found) ADD_FAILURE() << "FOUND where no whole marker is: " << sc.describe();
+      else std::printf("FOUND where no whole marker is (the known case): %s\n", sc.describe().c_str());
+      continue;
+    }
+    const TruthError e = compare_to_truth(r.truth.corners_px, r.truth.X_CO, d.corners_px, d.X_CO);
+    if (e.wrong()) {
+      ++t.wrong;
+      ADD_FAILURE() << "wrong pose (" << e.rotation_deg << " deg, " << 100 * e.translation_frac << " %): " << sc.describe();
+    } else {
+      t.corner_px.push_back(e.corner_px);
+    }
+  }
+  std::printf("%s%s: %d views, FOUND %d, AMBIGUOUS %d, wrong %d\n", to_string(kind), click ? " (clicked)" : "", t.n,
+              t.found, t.ambiguous, t.wrong);
+  return t;
+}
+
+TEST(WildDetection, VisibleMarkersNeverGetAWrongPose) {
+  const Tally t = run(WildKind::kVisible, false);
+  EXPECT_EQ(t.wrong, 0);
+  // Measured on these seeds: see the README's perception table; the floors sit a few
+  // views below so that a regression of a few percent trips them.
+  EXPECT_GE(t.found, kViews * 55 / 100);
+  EXPECT_GE(t.found + t.ambiguous, kViews * 72 / 100);
+  ASSERT_FALSE(t.corner_px.empty());
+  std::vector<double> c = t.corner_px;
+  std::nth_element(c.begin(), c.begin() + c.size() / 2, c.end());
+  EXPECT_LT(c[c.size() / 2], 0.06) << "median corner error, px";
+}
+
+TEST(WildDetection, WithTheOperatorsClickMoreAreFoundAndNoneWrong) {
+  const Tally t = run(WildKind::kVisible, true);
+  EXPECT_EQ(t.wrong, 0);
+  EXPECT_GE(t.found, kViews * 60 / 100);
+  EXPECT_GE(t.found + t.ambiguous, kViews * 78 / 100);
+}
+
+// The target is none; measured on these seeds: none partly outside or absent, one half
+// occluded (seed 100020: a skin-coloured occluder at 0.57 m whose cut edge's surround
+// differs by less than the threshold), so that one is allowed and no more.
+TEST(WildDetection, NothingIsFoundWhereNoWholeMarkerIs) {
+  for (WildKind kind : {WildKind::kPartlyOutside, WildKind::kHalfOccluded, WildKind::kAbsent}) {
+    const Tally t = run(kind, false, kind == WildKind::kHalfOccluded ? 1 : 0);
+    EXPECT_LE(t.found, kind == WildKind::kHalfOccluded ? 1 : 0) << to_string(kind);
+  }
+}
+
+// A red-brown wooden wall filling the background is "red" for the default range and by
+// far the largest blob; the marker on the box in front is still found (it was LOST:
+// "square touches the image border", the wood being the only blob tried).
+TEST(WildDetection, ALargerRedBrownSurfaceDoesNotHideTheMarker) {
+  const CameraIntrinsics cam = default_synthetic_camera();
+  RenderWorkspace rws;
+  MarkerScene sc;
+  sc.X_CO = Pose::Identity();
+  sc.X_CO.linear() = Eigen::Vector3d(1, -1, -1).asDiagonal();
+  sc.X_CO.linear() = sc.X_CO.linear() * Eigen::AngleAxisd(0.4, Vec3::UnitY()).toRotationMatrix();
+  sc.X_CO.translation() = Vec3(0.05, 0.02, 1.2);
+  sc.clutter = false;
+  SceneQuad wood;
+  wood.p0 = Vec3(-3, -3, -0.6);
+  wood.ea = Vec3(6, 0, 0);
+  wood.eb = Vec3(0, 6, 0);
+  wood.bgr = Vec3(50, 70, 140);  // mahogany: hue 7, saturation 164, value 140
+  sc.extra_quads_O.push_back(wood);
+  const RenderResult r = render_marker_scene(cam, sc, RenderOptions{}, rws);
+  ASSERT_TRUE(hsv_in_range(50, 70, 140, default_red_range())) << "the wood must be red for the default range";
+  MarkerWorkspace ws;
+  MarkerDetectorConfig cfg;
+  const MarkerDetection d = detect_marker(r.image, cam, cfg, ws);
+  ASSERT_TRUE(d.found) << d.lost_reason;
+  const TruthError e = compare_to_truth(r.corners_px, r.X_CO, d.corners_px, d.X_CO);
+  EXPECT_FALSE(e.wrong()) << e.rotation_deg << " deg";
+  EXPECT_LT(e.corner_px, 0.3);
+}
+
+// An occluder (a hand's colour) over 45 % of the marker leaves a clean red rectangle,
+// which a square tilted by 63° would also make; the surround differs along the cut edge,
+// so it is not published.
+TEST(WildDetection, AHalfOccludedMarkerIsLostNotATiltedSquare) {
+  const CameraIntrinsics cam = default_synthetic_camera();
+  RenderWorkspace rws;
+  MarkerScene sc;
+  sc.X_CO = Pose::Identity();
+  sc.X_CO.linear() = Eigen::Vector3d(1, -1, -1).asDiagonal();
+  sc.X_CO.translation() = Vec3(0.0, 0.0, 0.8);
+  sc.clutter = false;
+  SceneQuad hand;
+  hand.p0 = Vec3(-0.11, -0.11, 0.004);
+  hand.ea = Vec3(0.105, 0, 0);  // covers x_O in [-0.05, -0.005]: 45 % of the 10 cm marker
+  hand.eb = Vec3(0, 0.22, 0);
+  hand.bgr = Vec3(140, 170, 220);
+  sc.extra_quads_O.push_back(hand);
+  const RenderResult r = render_marker_scene(cam, sc, RenderOptions{}, rws);
+  MarkerWorkspace ws;
+  const MarkerDetection d = detect_marker(r.image, cam, MarkerDetectorConfig{}, ws);
+  EXPECT_FALSE(d.found && !d.pose_ambiguous) << "published a pose of a half-hidden marker";
+  EXPECT_FALSE(d.found) << "corners of a half-hidden marker";
+  std::printf("half occluded: %s\n", d.found ? "found" : d.lost_reason.c_str());
+}
+
+TEST(PoseLmIterations, ConvergedSolvesReportTheirIterationsNotTheMaximum) {
+  const auto pts = marker_corners_O(0.1);
+  Pose X = Pose::Identity();
+  X.linear() = Eigen::AngleAxisd(0.5, Vec3(1, 1, 0).normalized()).toRotationMatrix();
+  X.translation() = Vec3(0.05, -0.02, 1.0);
+  std::array<Vec2, 4> c;
+  for (int k = 0; k < 4; ++k) {
+    const Vec3 p = X * pts[k];
+    c[k] = Vec2(p.x() / p.z(), p.y() / p.z());
+  }
+  const PoseLmResult r = estimate_square_pose(c, 0.1, 600, 600, std::nullopt);
+  ASSERT_TRUE(r.ok);
+  EXPECT_LT(r.iterations, PoseLmOptions{}.max_iterations);
+  EXPECT_GE(r.iterations, 1);
+  ASSERT_TRUE(r.has_other);
+  EXPECT_GT(rotation_angle_between(r.X_CO, r.X_CO_other), 1e-2);
+}
+
+}  // namespace
+}  // namespace vgrasp::vision
