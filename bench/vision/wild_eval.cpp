@@ -1,6 +1,6 @@
 // Marker detection on cluttered scenes (wild_scenes.hpp): independent images, the
 // detector's default settings, or with the operator's click on the marker in each image.
-//   wild_eval [FIRST_SEED] [COUNT] [--click] [--track] [--verbose] [--write DIR]
+//   wild_eval [FIRST_SEED] [COUNT] [--click] [--track] [--verbose] [--write DIR] [--surround F (0.3; 0 = off)]
 // Prints, per kind, found / wrong / LOST reasons, and corner and translation errors.
 // Seeds 1–1000 are the tuning set; 100001 and above were never tuned on.
 #include <algorithm>
@@ -33,6 +33,7 @@ int main(int argc, char** argv) {
   int count = 200;
   bool click = false, track = false, verbose = false;
   std::string write_dir;
+  double surround = 0.3;  // photos of stickers with a margin (MarkerDetectorConfig::max_surround_change)
   std::vector<std::string> pos;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -40,6 +41,7 @@ int main(int argc, char** argv) {
     else if (a == "--track") track = true;
     else if (a == "--verbose") verbose = true;
     else if (a == "--write" && i + 1 < argc) write_dir = argv[++i];
+    else if (a == "--surround" && i + 1 < argc) surround = std::atof(argv[++i]);
     else pos.push_back(a);
   }
   if (pos.size() > 0) first = std::strtoull(pos[0].c_str(), nullptr, 10);
@@ -62,6 +64,7 @@ int main(int argc, char** argv) {
       MarkerDetectorConfig cfg;
       cfg.marker_side_m = sc.scene.marker_side_m;
       cfg.tracking = track;
+      cfg.max_surround_change = surround;
       if (click && kind == WildKind::kVisible) {
         const PickResult p = hsv_range_from_pick(r.image, static_cast<int>(std::lround(r.click_px.x())),
                                                  static_cast<int>(std::lround(r.click_px.y())));

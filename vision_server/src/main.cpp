@@ -50,6 +50,10 @@ int main(int argc, char** argv) {
   app.add_option("--fps", o.source_options.fps, "frame pacing for synthetic and file sources (0 = flat out)")
       ->capture_default_str();
   app.add_flag("--loop", o.source_options.loop, "restart video / image sources at their end");
+  app.add_option("--max-surround-change", o.detector.max_surround_change,
+                 "reject a square whose surround differs along one edge by this fraction of its contrast (an occluder's "
+                 "edge); 0.3 for photos of markers with a margin, 0 = off (default: a marker as wide as its face)")
+      ->check(CLI::Range(0.0, 10.0));
   app.add_flag("--track-images", o.source_options.images_are_sequence,
                "images:: the files are frames of one sequence (track across them); by default each is independent");
   app.add_option("--seed", o.source_options.seed, "synthetic source noise seed")->capture_default_str();

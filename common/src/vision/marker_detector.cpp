@@ -560,7 +560,7 @@ bool finish(const cv::Mat& img, const CameraIntrinsics& cam, const MarkerDetecto
   // The surround: a marker lies on one surface, so just outside each edge the colour is
   // the same; an edge bordering something else (an occluder's edge, another object) is
   // not the marker's edge.
-  {
+  if (cfg.max_surround_change > 0) {
     std::array<Vec3, 4> side_bgr;
     for (int k = 0; k < 4; ++k) {
       const Vec2 P = px[k], Q = px[(k + 1) % 4];

@@ -361,14 +361,7 @@ cv::Mat render_quads(const CameraIntrinsics& cam, std::vector<Quad>& quads, cons
   return img;
 }
 
-SceneQuad box_face(const Vec3& p0, const Vec3& ea, const Vec3& eb, const Vec3& bgr) {
-  SceneQuad q;
-  q.p0 = p0;
-  q.ea = ea;
-  q.eb = eb;
-  q.bgr = bgr;
-  return q;
-}
+SceneQuad box_face(const Vec3& p0, const Vec3& ea, const Vec3& eb, const Vec3& bgr) { return scene_quad(p0, ea, eb, bgr); }
 
 }  // namespace
 
@@ -521,6 +514,15 @@ cv::Mat render_quads_C(const CameraIntrinsics& cam, const std::vector<SceneQuad>
   for (size_t k = 0; k < quads_C.size(); ++k)
     q.push_back(make_quad(quads_C[k], Pose::Identity(), light_C, static_cast<int>(k)));
   return render_quads(cam, q, to_vec3f(bg_bgr, 1.0), opt, ws);
+}
+
+SceneQuad scene_quad(const Vec3& p0, const Vec3& ea, const Vec3& eb, const Vec3& bgr) {
+  SceneQuad q;
+  q.p0 = p0;
+  q.ea = ea;
+  q.eb = eb;
+  q.bgr = bgr;
+  return q;
 }
 
 }  // namespace vgrasp::vision

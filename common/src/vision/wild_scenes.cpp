@@ -30,14 +30,7 @@ struct Rng {
   }
 };
 
-SceneQuad quad(const Vec3& p0, const Vec3& ea, const Vec3& eb, const Vec3& bgr) {
-  SceneQuad q;
-  q.p0 = p0;
-  q.ea = ea;
-  q.eb = eb;
-  q.bgr = bgr;
-  return q;
-}
+SceneQuad quad(const Vec3& p0, const Vec3& ea, const Vec3& eb, const Vec3& bgr) { return scene_quad(p0, ea, eb, bgr); }
 
 // Wood: light and dark tones of one species, grain along the texture's columns. Most
 // are red-brown, i.e. inside the default red HSV range (hue ≤ 10, saturation ≥ 120).

@@ -1,6 +1,7 @@
 // The detector on cluttered scenes it was not tuned on (wild_scenes.hpp, seeds from
 // 100001: the tuning seeds are 1–1000), each image on its own (no tracking state), default
-// settings: no wrong pose published, nothing published where no whole marker is, and the
+// settings but the surround check on (max_surround_change 0.3, for stickers with a margin):
+// no wrong pose published, nothing published where no whole marker is, and the
 // found share above a floor set from the measured rate (bench/vision/wild_eval).
 #include <gtest/gtest.h>
 
@@ -34,6 +35,7 @@ Tally run(WildKind kind, bool click, int tolerated_false_found = 0) {
     const WildRender r = render_wild_scene(cam, sc, rws);
     MarkerDetectorConfig cfg;
     cfg.marker_side_m = sc.scene.marker_side_m;
+    cfg.max_surround_change = 0.3;  // the photo setting (docs/perception.md)
     if (click) {
       cfg.hsv = hsv_range_from_pick(r.image, static_cast<int>(std::lround(r.click_px.x())),
                                     static_cast<int>(std::lround(r.click_px.y())))
@@ -146,7 +148,9 @@ TEST(WildDetection, AHalfOccludedMarkerIsLostNotATiltedSquare) {
   sc.extra_quads_O.push_back(hand);
   const RenderResult r = render_marker_scene(cam, sc, RenderOptions{}, rws);
   MarkerWorkspace ws;
-  const MarkerDetection d = detect_marker(r.image, cam, MarkerDetectorConfig{}, ws);
+  MarkerDetectorConfig cfg;
+  cfg.max_surround_change = 0.3;
+  const MarkerDetection d = detect_marker(r.image, cam, cfg, ws);
   EXPECT_FALSE(d.found && !d.pose_ambiguous) << "published a pose of a half-hidden marker";
   EXPECT_FALSE(d.found) << "corners of a half-hidden marker";
   std::printf("half occluded: %s\n", d.found ? "found" : d.lost_reason.c_str());

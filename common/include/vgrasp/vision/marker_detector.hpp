@@ -65,9 +65,12 @@ struct MarkerDetectorConfig {
   double min_edge_support = 0.75;   ///< fraction of scans with a clean contrast step
   double max_reprojection_rms_px = 0.6;  ///< a clean square fits to ~0.05 px
   double max_split_ratio = 0.2;     ///< another same-colour blob this large, adjacent → LOST
-  /// The colour just outside one edge may differ from the other edges' by this fraction of
-  /// the inside/outside contrast (a marker lies on one surface; more = occluder's edge).
-  double max_surround_change = 0.3;
+  /// The colour 3 px outside one edge may differ from the other edges' by this fraction of
+  /// the inside/outside contrast (a marker lies on one surface; more = an occluder's edge).
+  /// 0 = off, the default: a marker nearly as wide as its face (the simulator's 5 cm on a
+  /// 6 cm box) borders the background itself. 0.3 for photos of stickers with a margin
+  /// (docs/perception.md; vision_server --max-surround-change).
+  double max_surround_change = 0.0;
   int max_candidates = 8;           ///< blobs tried by the full-frame search, largest first
   /// Without a click or a track, the largest passing square is taken only when its area is
   /// at least this multiple of the next one's; else LOST (ambiguous candidates).

@@ -43,6 +43,9 @@ struct SceneQuad {
   bool one_sided = false;        ///< visible only from the side ea × eb points to
 };
 
+/// A plain, shaded, two-sided quad p0 + a·ea + b·eb of colour `bgr`.
+SceneQuad scene_quad(const Vec3& p0, const Vec3& ea, const Vec3& eb, const Vec3& bgr);
+
 struct RenderOptions {
   double noise_sigma = 0;        ///< additive Gaussian noise, grey levels
   double blur_sigma_px = 0;      ///< Gaussian blur (optics), pixels; 0 = none
