@@ -84,6 +84,45 @@ TEST_F(CalibrateTool, RecoversRenderedIntrinsicsAndWritesLoadableYaml) {
   EXPECT_LT(*f.rms_px, 0.2);
 }
 
+TEST_F(CalibrateTool, WritesAReprojectionMapPerImage) {
+  write_views(vision::default_synthetic_camera(), 6);
+  const auto maps = dir_ / "maps";
+  std::string out;
+  ASSERT_EQ(run("--dir " + (dir_ / "images").string() + " --maps " + maps.string() + " -o " + (dir_ / "c.yaml").string(),
+                &out), 0) << out;
+  EXPECT_THAT(out, ::testing::HasSubstr("worst corner"));
+  for (int i = 0; i < 6; ++i) {
+    const cv::Mat m = cv::imread((maps / ("view_0" + std::to_string(i) + ".residuals.png")).string());
+    ASSERT_FALSE(m.empty()) << i;
+    EXPECT_EQ(m.size(), cv::Size(640, 480));
+  }
+  EXPECT_FALSE(cv::imread((maps / "all.residuals.png").string()).empty());
+}
+
+// OpenCV's own real chessboard photos (Debian opencv-doc, not installed by scripts/setup:
+// `apt-get install opencv-doc`, or VGRASP_OPENCV_DATA=folder). Skipped when absent.
+TEST_F(CalibrateTool, OpenCvRealChessboardsReachTwoTenthsOfAPixel) {
+  const char* env = std::getenv("VGRASP_OPENCV_DATA");
+  const fs::path data = env ? env : "/usr/share/doc/opencv-doc/examples/data";
+  if (!fs::exists(data / "left01.jpg")) GTEST_SKIP() << "OpenCV's sample chessboards not in " << data;
+  for (const std::string side : {"left", "right"}) {
+    std::string files;
+    for (int n = 1; n <= 14; ++n) {
+      char name[16];
+      std::snprintf(name, sizeof name, "%02d.jpg", n);
+      if (fs::exists(data / (side + name))) files += " " + (data / (side + name)).string();
+    }
+    const auto yaml = dir_ / (side + ".yaml");
+    std::string out;
+    ASSERT_EQ(run(files + " -o " + yaml.string(), &out), 0) << out;
+    EXPECT_THAT(out, ::testing::HasSubstr("calibration from 13 images"));
+    const auto f = io::load_camera_calibration(yaml.string());
+    ASSERT_TRUE(f.rms_px);
+    EXPECT_LE(*f.rms_px, 0.20) << side;
+    std::printf("%s: rms %.3f px\n", side.c_str(), *f.rms_px);
+  }
+}
+
 TEST_F(CalibrateTool, CorruptedImageSetIsAClearError) {
   for (int i = 0; i < 4; ++i) std::ofstream(dir_ / "images" / ("bad" + std::to_string(i) + ".png")) << "not a png";
   cv::imwrite((dir_ / "images" / "blank.png").string(), cv::Mat(480, 640, CV_8UC3, cv::Scalar(128, 128, 128)));

@@ -24,14 +24,17 @@ std::string CalibrationOptions::validate() const {
 }
 
 namespace {
-double per_view_rms(const std::vector<cv::Point3f>& obj, const std::vector<cv::Point2f>& img, const cv::Mat& K,
-                    const cv::Mat& dist, const cv::Mat& rvec, const cv::Mat& tvec) {
+// Reprojection residuals (projected − detected) of one view; returns their RMS.
+double per_view_residuals(const std::vector<cv::Point3f>& obj, const std::vector<cv::Point2f>& img, const cv::Mat& K,
+                          const cv::Mat& dist, const cv::Mat& rvec, const cv::Mat& tvec,
+                          std::vector<cv::Point2f>& residuals) {
   std::vector<cv::Point2f> proj;
   cv::projectPoints(obj, rvec, tvec, K, dist, proj);
+  residuals.resize(img.size());
   double s = 0;
   for (size_t i = 0; i < img.size(); ++i) {
-    const cv::Point2f d = proj[i] - img[i];
-    s += d.x * d.x + d.y * d.y;
+    residuals[i] = proj[i] - img[i];
+    s += residuals[i].x * residuals[i].x + residuals[i].y * residuals[i].y;
   }
   return std::sqrt(s / img.size());
 }
@@ -136,7 +139,7 @@ CalibrationResult calibrate_chessboard(const std::vector<cv::Mat>& images, const
     for (size_t k = 0; k < idx.size(); ++k) {
       CalibrationImageInfo& info = r.images[idx[k]];
       info.used = true;
-      info.rms_px = per_view_rms(board, info.corners, K, dist, rvecs[k], tvecs[k]);
+      info.rms_px = per_view_residuals(board, info.corners, K, dist, rvecs[k], tvecs[k], info.residuals_px);
     }
     r.images_used = static_cast<int>(idx.size());
     CameraIntrinsics& c = r.camera;
@@ -172,6 +175,7 @@ CalibrationResult calibrate_chessboard(const std::vector<cv::Mat>& images, const
         if (again.images[n].outlier) {
           again.images[n].skip_reason = "outlier (RMS " + std::to_string(res.images[n].rms_px) + " px > " + std::to_string(limit) + " px)";
           again.images[n].rms_px = res.images[n].rms_px;
+          again.images[n].residuals_px = res.images[n].residuals_px;
         }
       return again;
     }

@@ -66,7 +66,7 @@ TEST(Calibration, RecoversKnownIntrinsicsAndDistortionFromRenderedBoards) {
     EXPECT_TRUE(info.used);
     EXPECT_GE(info.subpix_half_window, opt.min_window);
     EXPECT_LE(info.subpix_half_window, opt.max_window);
-    EXPECT_NEAR(info.subpix_half_window, std::clamp(std::lround(0.4 * info.min_corner_distance_px), 2L, 11L), 0);
+    EXPECT_NEAR(info.subpix_half_window, std::clamp(std::lround(0.3 * info.min_corner_distance_px), 2L, 11L), 0);
   }
 }
 
@@ -95,6 +95,17 @@ TEST(Calibration, CorruptedImagesAreSkippedWithReasonsAndAnOutlierIsDropped) {
   EXPECT_FALSE(r.images[11].used);
   EXPECT_EQ(r.images_used, 8);
   EXPECT_NEAR(r.camera.fx, truth.fx, 0.01 * truth.fx);
+  // The per-image residual map shows the bad image: its largest residual exceeds every used one's.
+  auto largest = [](const CalibrationImageInfo& info) {
+    double m = 0;
+    for (const cv::Point2f& d : info.residuals_px) m = std::max(m, static_cast<double>(std::hypot(d.x, d.y)));
+    return m;
+  };
+  ASSERT_EQ(r.images[11].residuals_px.size(), 54u);
+  for (int n = 0; n < 8; ++n) {
+    ASSERT_EQ(r.images[static_cast<size_t>(n)].residuals_px.size(), 54u);
+    EXPECT_LT(largest(r.images[static_cast<size_t>(n)]), largest(r.images[11]) / 3) << n;
+  }
 }
 
 TEST(Calibration, TooFewUsableImagesIsAnErrorNamingEachImage) {

@@ -1,9 +1,11 @@
 #pragma once
 // Camera calibration core (thesis §4.6, Eqs. 4.21–4.31: Zhang's method), pure and in memory.
 // Per image: findChessboardCorners, then cornerSubPix with a window chosen from the detected
-// square size (half-size = clamp(round(0.4 · smallest neighbouring-corner distance),
-// min_window, max_window) — on steep views a fixed large window drags corners onto the
-// neighbouring squares), then one calibrateCamera over all good images with the Brown
+// square size (half-size = clamp(round(0.3 · smallest neighbouring-corner distance),
+// min_window, max_window) — a window reaching towards the neighbouring corners drags the
+// corner onto their edges. Measured on OpenCV's real 9×6 set (opencv-doc's left01…14,
+// chosen there; right01…14 held out): factor 0.4 → RMS 0.211 / 0.314 px, 0.3 → 0.179 /
+// 0.186 px, a fixed half-size 5 (OpenCV's sample) → 0.196 / 0.208 px), then one calibrateCamera over all good images with the Brown
 // model k1, k2, p1, p2 (k3 optional). Per-image RMS; an image whose RMS exceeds
 // max(outlier_factor · median, median + outlier_min_px) is an outlier, optionally dropped
 // before recalibrating. Board frame: inner corner (i, j) at (i·square, j·square, 0).
@@ -26,7 +28,7 @@ struct CalibrationOptions {
   double square_m = 0.025;
   bool use_k3 = false;
   int min_window = 2, max_window = 11;  ///< cornerSubPix half-size clamp, pixels
-  double window_factor = 0.4;
+  double window_factor = 0.3;
   double outlier_factor = 3.0;
   double outlier_min_px = 0.2;
   bool drop_outliers = false;
@@ -43,6 +45,7 @@ struct CalibrationImageInfo {
   double min_corner_distance_px = 0;
   double rms_px = 0;             ///< reprojection RMS of this image in the final solve (or the first, if dropped)
   std::vector<cv::Point2f> corners;
+  std::vector<cv::Point2f> residuals_px;  ///< per corner: reprojected − detected, pixels (same solve as rms_px)
 };
 
 struct CalibrationResult {
