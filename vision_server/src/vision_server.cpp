@@ -1,5 +1,7 @@
 #include "vgrasp/vision_server/vision_server.hpp"
 
+#include "vgrasp/vision/marker_pipeline.hpp"
+
 #include <opencv2/calib3d.hpp>
 #include <opencv2/highgui.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -228,13 +230,15 @@ void VisionServer::handle_set_target(const net::Session::Ptr& s, const v1::SetTa
 
 void VisionServer::pipeline_loop() {
   std::uint64_t seq = 0;
-  vision::NaivePipelineParams naive;
-  naive.marker_side_m = options_.marker_side_m;
-  vision::MarkerDetectorConfig config = options_.detector;
-  config.marker_side_m = options_.marker_side_m;
-  vision::MarkerWorkspace workspace;
-  vision::MarkerDetection d;
-  std::optional<vision::AdaptState> adapt;
+  vision::MarkerPipelineOptions po;
+  po.marker_side_m = options_.marker_side_m;
+  po.initial_range = options_.initial_range;
+  po.pick_options = options_.pick_options;
+  po.adapt_to_lighting = options_.adapt_to_lighting;
+  po.adapt_options = options_.adapt_options;
+  po.thesis_pipeline = options_.thesis_pipeline;
+  po.detector = options_.detector;
+  vision::MarkerPipeline pipeline(po);
   std::uint64_t seen_revision = 0;
   log::CountedWarnings warnings;
   std::unique_ptr<OperatorWindow> display;
@@ -255,17 +259,11 @@ void VisionServer::pipeline_loop() {
       latest_frame_ = frame->bgr;
       if (range_revision_ != seen_revision) {  // a SetTarget arrived
         seen_revision = range_revision_;
-        config.hsv = range_;
-        adapt.reset();
-        if (new_pick_ && options_.adapt_to_lighting) adapt = vision::make_adapt_state(*new_pick_);
-        // The click also says which square: the next full-frame searches take the one
-        // under it, until it is found.
-        config.click_px = new_pick_ ? new_pick_px_ : std::nullopt;
-        if (new_pick_) workspace.reset_tracking();
+        // A pick also says which square: the next full-frame searches take the one under it.
+        if (new_pick_) pipeline.apply_pick(*new_pick_, new_pick_px_->x(), new_pick_px_->y());
+        else pipeline.set_range(range_);
         new_pick_.reset();
         new_pick_px_.reset();
-      } else if (seq == 0) {
-        config.hsv = range_;
       }
       if (frame->bgr.cols != camera_.width || frame->bgr.rows != camera_.height) {
         const bool same_aspect = static_cast<long>(frame->bgr.cols) * camera_.height ==
@@ -275,7 +273,7 @@ void VisionServer::pipeline_loop() {
                     frame->bgr.cols, frame->bgr.rows, camera_.width, camera_.height);
           camera_ = camera_.scaled_to(frame->bgr.cols, frame->bgr.rows);
           ++camera_revision_;
-          workspace.reset_tracking();
+          pipeline.reset_tracking();
           v1::Envelope info;
           proto::to_proto(camera_, camera_revision_, *info.mutable_camera_info());
           server_.post_broadcast(info);
@@ -300,13 +298,7 @@ void VisionServer::pipeline_loop() {
     if (click) {
       const auto [u, v] = *click;
       try {
-        const auto pick = vision::hsv_range_from_pick(frame->bgr, static_cast<int>(std::lround(u)),
-                                                      static_cast<int>(std::lround(v)), options_.pick_options);
-        config.hsv = pick.range;
-        config.click_px = Vec2(u, v);
-        adapt.reset();
-        if (options_.adapt_to_lighting) adapt = vision::make_adapt_state(pick);
-        workspace.reset_tracking();
+        const auto& pick = pipeline.pick(frame->bgr, u, v);
         std::lock_guard lock(mutex_);
         range_ = pick.range;
         log::info("pick at {},{}: target range hue {}..{} sat {}..{} val {}..{}", u, v, pick.range.hue_min,
@@ -315,25 +307,8 @@ void VisionServer::pipeline_loop() {
         log::warn("pick at {},{}: {}; keeping the current range", u, v, e.what());
       }
     }
-    if (frame->independent) workspace.reset_tracking();  // a photo unrelated to the last
-    if (options_.thesis_pipeline) {
-      naive.range = config.hsv;
-      d = vision::detect_marker_naive(frame->bgr, camera, naive);
-    } else {
-      vision::detect_marker(frame->bgr, camera, config, workspace, d);
-      // A click picks among candidates until the track has its square; a photo's click is
-      // for that photo.
-      if (d.found || frame->independent) config.click_px.reset();
-    }
-    if (adapt && d.found && !adapt->gave_up) {
-      if (vision::adapt_hsv_range(frame->bgr, d.corners_px, options_.adapt_options, *adapt)) {
-        config.hsv = adapt->range;
-      } else {
-        log::warn("illumination adaptation gave up: {}; keeping range hue {}..{} sat {}..{} val {}..{}",
-                  adapt->reason, config.hsv.hue_min, config.hsv.hue_max, config.hsv.sat_min, config.hsv.sat_max,
-                  config.hsv.val_min, config.hsv.val_max);
-      }
-    }
+    const vision::MarkerDetection& d = pipeline.process(frame->bgr, camera, frame->independent);
+    for (const std::string& note : pipeline.take_notes()) log::warn("{}", note);
     if (display) display->show(frame->bgr, camera, d, options_.marker_side_m);
     if (!options_.annotate_dir.empty() && (seq - 1) % std::max<std::uint64_t>(1, options_.annotate_every) == 0) {
       cv::Mat canvas = frame->bgr.clone();
