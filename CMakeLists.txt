@@ -47,6 +47,7 @@ add_subdirectory(control_client)
 add_subdirectory(sim)
 add_subdirectory(inspect)
 add_subdirectory(calibrate)
+add_subdirectory(detect)
 add_subdirectory(model)
 endif()
 

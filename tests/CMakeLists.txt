@@ -48,6 +48,11 @@ if(NOT VGRASP_COMMON_ONLY)
     DEPS vgrasp::io vgrasp::vision opencv_imgcodecs LABELS integration TIMEOUT 120)
   target_compile_definitions(calibrate_tool_test PRIVATE VGRASP_CALIBRATE_BIN="$<TARGET_FILE:calibrate>")
   add_dependencies(calibrate_tool_test calibrate)
+  vgrasp_add_test(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/tools/detect_tool_test.cpp
+    DEPS vgrasp::io vgrasp::inspect_lib nlohmann_json::nlohmann_json opencv_imgcodecs opencv_videoio
+    LABELS integration TIMEOUT 120)
+  target_compile_definitions(detect_tool_test PRIVATE VGRASP_DETECT_BIN="$<TARGET_FILE:detect>")
+  add_dependencies(detect_tool_test detect)
   vgrasp_add_test(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/tools/model_tool_test.cpp
     DEPS vgrasp::io nlohmann_json::nlohmann_json LABELS integration TIMEOUT 120)
   target_compile_definitions(model_tool_test PRIVATE VGRASP_MODEL_BIN="$<TARGET_FILE:model>")

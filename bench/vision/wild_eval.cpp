@@ -2,6 +2,9 @@
 // detector's default settings, or with the operator's click on the marker in each image.
 //   wild_eval [FIRST_SEED] [COUNT] [--click] [--track] [--verbose] [--write DIR] [--surround F (0.3; 0 = off)]
 // Prints, per kind, found / wrong / LOST reasons, and corner and translation errors.
+// --write DIR: the images as <kind>_<seed>.jpg, with camera.yaml, truth.csv (marker side,
+// corners and X_CO of each image) and picks.csv (an operator's click on each visible
+// marker), as `detect --calib DIR/camera.yaml --picks DIR/picks.csv DIR` reads them.
 // Seeds 1–1000 are the tuning set; 100001 and above were never tuned on.
 #include <algorithm>
 #include <chrono>
@@ -11,7 +14,11 @@
 #include <string>
 #include <vector>
 
+#include <fstream>
+
 #include <opencv2/imgcodecs.hpp>
+
+#include "vgrasp/io/calibration_yaml.hpp"
 
 #include "vgrasp/vision/marker_detector.hpp"
 #include "vgrasp/vision/target_selection.hpp"
@@ -51,6 +58,18 @@ int main(int argc, char** argv) {
   const WildKind kinds[] = {WildKind::kVisible, WildKind::kPartlyOutside, WildKind::kHalfOccluded, WildKind::kAbsent};
   double total_us = 0;
   int frames = 0;
+  std::ofstream truth_csv, picks_csv;
+  if (!write_dir.empty()) {
+    io::save_camera_calibration(write_dir + "/camera.yaml", cam, 0.0);
+    truth_csv.open(write_dir + "/truth.csv");
+    picks_csv.open(write_dir + "/picks.csv");
+    if (!truth_csv || !picks_csv) {
+      std::fprintf(stderr, "wild_eval: cannot write into %s\n", write_dir.c_str());
+      return 2;
+    }
+    truth_csv << "file,kind,marker_side_m,u1,v1,u2,v2,u3,v3,u4,v4,tx_m,ty_m,tz_m,qw,qx,qy,qz\n";
+    picks_csv << "file,u,v\n";
+  }
   for (WildKind kind : kinds) {
     MarkerWorkspace ws;
     int n = 0, found = 0, wrong = 0, small = 0, found_small = 0, ambiguous = 0, ambiguous_wrong = 0;
@@ -59,8 +78,23 @@ int main(int argc, char** argv) {
     for (int k = 0; k < count; ++k) {
       const WildScene sc = sample_wild_scene(first + k, kind, cam);
       const WildRender r = render_wild_scene(cam, sc, rws);
-      if (!write_dir.empty())
-        cv::imwrite(write_dir + "/" + to_string(kind) + "_" + std::to_string(first + k) + ".png", r.image);
+      if (!write_dir.empty()) {
+        const std::string name = std::string(to_string(kind)) + "_" + std::to_string(first + k) + ".jpg";
+        cv::imwrite(write_dir + "/" + name, r.image, {cv::IMWRITE_JPEG_QUALITY, 92});
+        truth_csv << name << "," << to_string(kind) << "," << sc.scene.marker_side_m;
+        const bool has_truth = kind == WildKind::kVisible;
+        for (const Vec2& c : r.truth.corners_px) {
+          if (has_truth) truth_csv << "," << c.x() << "," << c.y();
+          else truth_csv << ",,";
+        }
+        const Eigen::Quaterniond q(r.truth.X_CO.linear());
+        if (has_truth)
+          truth_csv << "," << r.truth.X_CO.translation().x() << "," << r.truth.X_CO.translation().y() << ","
+                    << r.truth.X_CO.translation().z() << "," << q.w() << "," << q.x() << "," << q.y() << "," << q.z();
+        else truth_csv << ",,,,,,,";
+        truth_csv << "\n";
+        if (has_truth) picks_csv << name << "," << r.click_px.x() << "," << r.click_px.y() << "\n";
+      }
       MarkerDetectorConfig cfg;
       cfg.marker_side_m = sc.scene.marker_side_m;
       cfg.tracking = track;

@@ -161,6 +161,9 @@ int main(int argc, char** argv) {
   record->add_option("FILE", file, "output file")->required();
   record->add_option("--count", c.count, "stop after N messages");
   record->add_option("--duration", c.duration_s, "stop after S seconds");
+  bool record_camera = false;
+  record->add_flag("--camera", record_camera,
+                   "connect as a camera consumer (robot_sim's camera: CameraInfo and SimCameraFrame), for `detect`");
 
   auto* play = app.add_subcommand("play", "serve a recording as if it were a vision server");
   inspect::PlayerOptions po;
@@ -261,7 +264,7 @@ int main(int argc, char** argv) {
     }
     if (record->parsed()) {
       inspect::RecordingWriter writer(file);
-      const int rc = run_client(c, v1::ROLE_INSPECTOR, "inspect record",
+      const int rc = run_client(c, record_camera ? v1::ROLE_VISION_SERVER : v1::ROLE_INSPECTOR, "inspect record",
                                 [&](const net::Session::Ptr&, const v1::Envelope&, const std::string& body) {
                                   writer.write_frame(body);
                                   return !(c.count > 0 && writer.frames() >= c.count);

@@ -1,5 +1,6 @@
 #include "vgrasp/vision_server/vision_server.hpp"
 
+#include "vgrasp/vision/marker_drawing.hpp"
 #include "vgrasp/vision/marker_pipeline.hpp"
 
 #include <opencv2/calib3d.hpp>
@@ -13,32 +14,6 @@
 #include "vgrasp/proto/convert.hpp"
 
 namespace vgrasp::vision_server {
-
-void draw_detection(cv::Mat& canvas, const vision::CameraIntrinsics& cam, const vision::MarkerDetection& d,
-                    double side_m) {
-  if (d.found) {
-    std::vector<cv::Point> outline;
-    for (const auto& c : d.corners_px)
-      outline.emplace_back(static_cast<int>(std::lround(c.x())), static_cast<int>(std::lround(c.y())));
-    cv::polylines(canvas, outline, true, {0, 255, 255}, 1, cv::LINE_AA);
-    for (int i = 0; i < 4; ++i) {
-      const cv::Point2d p(d.corners_px[i].x(), d.corners_px[i].y());
-      cv::circle(canvas, p, 4, {0, 255, 255}, 1, cv::LINE_AA);
-      cv::putText(canvas, std::to_string(i + 1), p + cv::Point2d(5, -5), cv::FONT_HERSHEY_SIMPLEX, 0.5, {0, 255, 255}, 1,
-                  cv::LINE_AA);
-    }
-    const Eigen::AngleAxisd aa(d.X_CO.linear());
-    const Vec3 r = aa.axis() * aa.angle();
-    cv::drawFrameAxes(canvas, cv::Mat(cam.K_cv()), cam.distortion_cv(), cv::Vec3d(r.x(), r.y(), r.z()),
-                      cv::Vec3d(d.X_CO.translation().x(), d.X_CO.translation().y(), d.X_CO.translation().z()),
-                      static_cast<float>(side_m));
-    const Vec3 t = d.X_CO.translation();
-    cv::putText(canvas, fmt::format("{}  X_CO t = [{:.3f}, {:.3f}, {:.3f}] m", d.pose_ambiguous ? "AMBIGUOUS" : "FOUND", t.x(), t.y(), t.z()), {10, 20},
-                cv::FONT_HERSHEY_SIMPLEX, 0.5, {0, 255, 0}, 1, cv::LINE_AA);
-  } else {
-    cv::putText(canvas, "LOST: " + d.lost_reason, {10, 20}, cv::FONT_HERSHEY_SIMPLEX, 0.5, {0, 0, 255}, 1, cv::LINE_AA);
-  }
-}
 
 namespace {
 
@@ -59,7 +34,7 @@ class OperatorWindow {
   }
   void show(const cv::Mat& bgr, const vision::CameraIntrinsics& cam, const vision::MarkerDetection& d, double side_m) {
     bgr.copyTo(canvas_);
-    draw_detection(canvas_, cam, d, side_m);
+    vision::draw_detection(canvas_, cam, d, side_m);
     cv::imshow(name_, canvas_);
     cv::waitKey(1);
   }
@@ -312,7 +287,7 @@ void VisionServer::pipeline_loop() {
     if (display) display->show(frame->bgr, camera, d, options_.marker_side_m);
     if (!options_.annotate_dir.empty() && (seq - 1) % std::max<std::uint64_t>(1, options_.annotate_every) == 0) {
       cv::Mat canvas = frame->bgr.clone();
-      draw_detection(canvas, camera, d, options_.marker_side_m);
+      vision::draw_detection(canvas, camera, d, options_.marker_side_m);
       cv::putText(canvas, fmt::format("frame {}  t = {:.2f} s", seq, frame->source_time_s), {10, canvas.rows - 10},
                   cv::FONT_HERSHEY_SIMPLEX, 0.5, {255, 255, 255}, 1, cv::LINE_AA);
       const std::string path = fmt::format("{}/frame_{:06d}.jpg", options_.annotate_dir, seq);

@@ -49,11 +49,6 @@ struct VisionServerOptions {
   std::size_t model_queue = 2;           ///< ModelRequests waiting, over all clients
 };
 
-/// Draws the detection on `canvas` (BGR): outline, labelled corners, the object frame
-/// (axes of length side_m) and the pose, or the reason the marker was lost (Fig. 6.1).
-void draw_detection(cv::Mat& canvas, const vision::CameraIntrinsics& cam, const vision::MarkerDetection& d,
-                    double side_m);
-
 struct VisionServerStats {
   std::atomic<std::uint64_t> frames{0};
   std::atomic<std::uint64_t> found{0};
