@@ -22,6 +22,15 @@ Mat3 rotation_exp(const Vec3& omega) {
   return Eigen::AngleAxisd(theta, omega / theta).toRotationMatrix();
 }
 
+Mat3 rotation_left_jacobian(const Vec3& phi) {
+  const double theta = phi.norm();
+  Mat3 W;
+  W << 0, -phi.z(), phi.y(), phi.z(), 0, -phi.x(), -phi.y(), phi.x(), 0;
+  if (theta < 1e-6) return Mat3::Identity() + 0.5 * W + W * W / 6.0;  // series to second order
+  const double t2 = theta * theta;
+  return Mat3::Identity() + (1 - std::cos(theta)) / t2 * W + (theta - std::sin(theta)) / (t2 * theta) * W * W;
+}
+
 Pose pose_from_rvec_tvec(const Vec3& rvec, const Vec3& tvec) {
   Pose X = Pose::Identity();
   X.linear() = rotation_exp(rvec);

@@ -145,7 +145,7 @@ MarkerDetection detect_marker_naive(const cv::Mat& bgr, const CameraIntrinsics& 
     sq += e.dot(e);
   }
   d.reprojection_rms_px = std::sqrt(sq / 4);
-  // Covariance of [t; r] from the Gauss–Newton normal matrix, sigma from residuals
+  // Covariance of [t; rvec] from the Gauss–Newton normal matrix, sigma from residuals
   // with a 0.1 px floor (8 residuals, 6 parameters: sigma² = SSE / 2).
   Eigen::Matrix<double, 8, 6> Jt;
   for (int r = 0; r < 8; ++r) {
@@ -156,7 +156,12 @@ MarkerDetection detect_marker_naive(const cv::Mat& bgr, const CameraIntrinsics& 
   }
   const double sigma2 = std::max(sq / 2.0, 0.01);
   const Mat6 N = Jt.transpose() * Jt;
-  d.covariance = sigma2 * N.ldlt().solve(Mat6::Identity());
+  const Mat6 cov_t_rvec = sigma2 * N.ldlt().solve(Mat6::Identity());
+  // The published covariance is over [t; δω] (R ← exp(δω)·R, as the fast detector's): the
+  // Rodrigues vector's perturbation maps through the left Jacobian, δω = J_l(rvec)·δrvec.
+  Mat6 T = Mat6::Identity();
+  T.bottomRightCorner<3, 3>() = rotation_left_jacobian(Vec3(rvec[0], rvec[1], rvec[2]));
+  d.covariance = T * cov_t_rvec * T.transpose();
   d.covariance = 0.5 * (d.covariance + d.covariance.transpose()).eval();
   d.X_CO = pose_from_rvec_tvec(Vec3(rvec[0], rvec[1], rvec[2]), Vec3(tvec[0], tvec[1], tvec[2]));
   // Centre: intersection of the diagonals 1–3 and 2–4.

@@ -118,7 +118,6 @@ PoseLmResult estimate_square_pose(const std::array<Vec2, 4>& corners_n, double s
   if (cands.empty()) return out;
   size_t best = 0;
   if (cands.size() > 1 && cands[1].rms < cands[0].rms) best = 1;
-  const size_t other = cands.size() > 1 ? 1 - best : best;
   size_t chosen = best;
   if (prior_X_CO) {
     // Third start: the previous pose itself (its basin may differ from both IPPE starts).
@@ -150,7 +149,7 @@ PoseLmResult estimate_square_pose(const std::array<Vec2, 4>& corners_n, double s
       out.other_rms_px = cands[k].rms;
     }
   }
-  out.ambiguity_ratio = cands.size() > 1 ? cands[best].rms / std::max(cands[other].rms, 1e-12) : 0.0;
+  out.ambiguity_ratio = out.has_other ? c.rms / std::max(out.other_rms_px, 1e-12) : 0.0;
   // sigma² from the residuals (2N − 6 = 2 degrees of freedom), floored.
   const double ssr = 4.0 * c.rms * c.rms;
   const double sigma2 = std::max(ssr / 2.0, opt.sigma_floor_px * opt.sigma_floor_px);

@@ -80,7 +80,12 @@ PickResult hsv_range_from_pick(const cv::Mat& bgr, int u, int v, const PickOptio
   p.val_lo = percentile(hsv.v, opt.percentile_lo);
   p.val_hi = percentile(hsv.v, opt.percentile_hi);
   const int sat_med = percentile(hsv.s, 0.5);
-  p.hue_used = sat_med >= opt.low_sat_threshold;
+  std::vector<int> chroma(static_cast<std::size_t>(patch.cols));
+  for (int i = 0; i < patch.cols; ++i) {
+    const cv::Vec3b c = patch.at<cv::Vec3b>(0, i);
+    chroma[static_cast<std::size_t>(i)] = std::max({c[0], c[1], c[2]}) - std::min({c[0], c[1], c[2]});
+  }
+  p.hue_used = sat_med >= opt.low_sat_threshold && percentile(chroma, 0.5) >= opt.low_chroma_threshold;
   if (p.hue_used) {
     p.range.hue_min = (p.hue_median - opt.hue_margin + 180) % 180;
     p.range.hue_max = (p.hue_median + opt.hue_margin) % 180;
@@ -107,6 +112,8 @@ AdaptState make_adapt_state(const PickResult& pick) {
   s.hue_used = pick.hue_used;
   s.sat_lo = pick.sat_lo;
   s.val_lo = pick.val_lo;
+  s.sat_hi = pick.sat_hi;
+  s.val_hi = pick.val_hi;
   return s;
 }
 
@@ -141,8 +148,28 @@ bool adapt_hsv_range(const cv::Mat& bgr, const std::array<Vec2, 4>& c, const Ada
     }
   }
   const int s10 = percentile(hsv.s, 0.1), v10 = percentile(hsv.v, 0.1);
-  if (v10 < opt.min_val) {
-    std::snprintf(buf, sizeof buf, "target too dark (value p10 %d < %d)", v10, opt.min_val);
+  const int s90 = percentile(hsv.s, 0.9), v90 = percentile(hsv.v, 0.9);
+  if (!st.hue_used) {
+    // A value window (black, grey, white): follow both ends and the saturation bound. A dark
+    // target is what this range is for, so darkness is no reason to give up.
+    st.sat_hi = (1 - opt.rate) * st.sat_hi + opt.rate * s90;
+    st.val_lo = (1 - opt.rate) * st.val_lo + opt.rate * v10;
+    st.val_hi = (1 - opt.rate) * st.val_hi + opt.rate * v90;
+    st.range.sat_max = std::clamp(static_cast<int>(std::lround(st.sat_hi)) + opt.sat_margin, 0, 255);
+    st.range.val_min = std::clamp(static_cast<int>(std::lround(st.val_lo)) - opt.val_margin, 0, 255);
+    st.range.val_max = std::clamp(static_cast<int>(std::lround(st.val_hi)) + opt.val_margin, 0, 255);
+    ++st.updates;
+    return true;
+  }
+  std::vector<int> chroma(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    const cv::Vec3b c = px.at<cv::Vec3b>(0, i);
+    chroma[static_cast<std::size_t>(i)] = std::max({c[0], c[1], c[2]}) - std::min({c[0], c[1], c[2]});
+  }
+  const int c10 = percentile(chroma, 0.1);
+  if (c10 < opt.min_chroma) {
+    std::snprintf(buf, sizeof buf, "target too dark for its colour (chroma p10 %d < %d, value p10 %d)", c10,
+                  opt.min_chroma, v10);
     st.gave_up = true;
     st.reason = buf;
     return false;

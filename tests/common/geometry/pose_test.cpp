@@ -37,5 +37,19 @@ TEST(Pose, RejectsNonFiniteOrNonOrthonormal) {
   EXPECT_FALSE(is_valid_pose(Y));
 }
 
+// exp(phi + d) ≈ exp(J_l(phi)·d)·exp(phi): checked by finite differences, near zero, at a
+// generic angle and near a half turn.
+TEST(Pose, LeftJacobianMapsRotationVectorPerturbationsToLeftIncrements) {
+  for (const Vec3& phi : {Vec3(1e-8, 0, 0), Vec3(0.3, -0.2, 0.1), Vec3(-1.1, 0.7, 1.9), Vec3(0, 3.0, 0.1)}) {
+    const Mat3 J = rotation_left_jacobian(phi);
+    for (int k = 0; k < 3; ++k) {
+      const double h = 1e-6;
+      const Vec3 d = h * Vec3::Unit(k);
+      const Vec3 increment = rotation_log(rotation_exp(phi + d) * rotation_exp(phi).transpose()) / h;
+      EXPECT_LT((increment - J.col(k)).norm(), 1e-5) << "phi " << phi.transpose() << " column " << k;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace vgrasp

@@ -1,7 +1,9 @@
 #include "vgrasp/vision/marker_detector.hpp"
+#include "vgrasp/vision/naive_pipeline.hpp"
 
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -208,6 +210,11 @@ TEST(MarkerDetector, PartialOcclusionGivesLostOrCorrectNeverWrong) {
       {"bar across", occluder(-0.1, -0.012, 0.2, 0.024)},
       {"notch in an edge", occluder(-0.015, 0.035, 0.03, 0.05)},
       {"finger over a corner", occluder(-0.09, -0.07, 0.05, 0.04)}};
+  // Most LOST views measured (seed 31): 12, 12, 8, 4. The first two hide a whole corner or
+  // cut the square in two: LOST is the right answer there. The other two leave every corner
+  // visible, and a detector that gave up on them more often has regressed.
+  const std::map<std::string, int> max_lost = {
+      {"corner", 12}, {"bar across", 12}, {"notch in an edge", 10}, {"finger over a corner", 6}};
   std::mt19937 rng(31);
   std::uniform_real_distribution<double> U(0, 1);
   for (const auto& [name, q] : occluders) {
@@ -225,7 +232,31 @@ TEST(MarkerDetector, PartialOcclusionGivesLostOrCorrectNeverWrong) {
       EXPECT_TRUE(correct(d, r, first_label_index(r.corners_px))) << name << " view " << i;
     }
     std::printf("occluder '%s': LOST in %d/12 views\n", name, lost);
+    EXPECT_LE(lost, max_lost.at(name)) << name;
   }
+}
+
+// Both detectors publish the covariance over [t; δω] (R ← exp(δω)·R). The thesis pipeline
+// gets it from OpenCV's Jacobian over the Rodrigues vector; near a half turn (a marker
+// facing the camera: R_CO ≈ diag(1, −1, −1)) the two parametrisations differ most.
+TEST(MarkerDetector, ThesisPipelineCovarianceIsOverTheSameRotationIncrementAsTheFastOne) {
+  Fixture f;
+  f.cfg.tracking = false;
+  NaivePipelineParams naive;
+  int compared = 0;
+  for (const auto& X : {view(0.8, 20, -15, 10), view(1.0, -30, 10, -25), view(0.7, 10, 35, 40)}) {
+    const RenderResult r = f.render(X);
+    const MarkerDetection fast = detect_marker(r.image, f.cam, f.cfg, f.mws);
+    const MarkerDetection thesis = detect_marker_naive(r.image, f.cam, naive);
+    ASSERT_TRUE(fast.found && thesis.found) << fast.lost_reason << " / " << thesis.lost_reason;
+    ASSERT_LT(rotation_angle_between(fast.X_CO, thesis.X_CO), 5 * M_PI / 180);
+    // The shape of the rotation block (the residual scales differ: 0.03 px and 1 px corners).
+    const Mat3 a = fast.covariance.bottomRightCorner<3, 3>() / fast.covariance.bottomRightCorner<3, 3>().trace();
+    const Mat3 b = thesis.covariance.bottomRightCorner<3, 3>() / thesis.covariance.bottomRightCorner<3, 3>().trace();
+    EXPECT_LT((a - b).norm(), 0.1) << "fast\n" << a << "\nthesis\n" << b;
+    ++compared;
+  }
+  EXPECT_EQ(compared, 3);
 }
 
 TEST(MarkerDetector, MarkerLeavingTheImageIsLostAtTheBorderNeverWrong) {

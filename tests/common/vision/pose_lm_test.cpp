@@ -24,6 +24,11 @@ Pose random_pose(std::mt19937& rng) {
   return X;
 }
 
+Vec3 random_axis(std::mt19937& rng) {
+  std::normal_distribution<double> N(0, 1);
+  return Vec3(N(rng), N(rng), N(rng)).normalized();
+}
+
 std::array<Vec2, 4> project(const Pose& X, double noise_px, std::mt19937& rng) {
   std::normal_distribution<double> N(0, 1);
   const auto O = marker_corners_O(kSide);
@@ -111,28 +116,38 @@ TEST(PoseLm, AgreesWithOpenCvIterativeSolvePnPOnNoisyCorners) {
 
 TEST(PoseLm, PriorPoseResolvesThePlanarFlipAndCovarianceIsConsistent) {
   std::mt19937 rng(4);
-  int flips_without = 0, flips_with = 0;
+  int flips_without = 0, flips_with = 0, prior_chose_worse_fit = 0;
   std::vector<double> z_err, z_sd;
   for (int trial = 0; trial < 200; ++trial) {
     Pose X = random_pose(rng);
     X.translation().z() = 2.8;  // far: weak perspective, the two IPPE branches are close in error
     const auto c = project(X, 0.2, rng);
     const PoseLmResult a = estimate_square_pose(c, kSide, kFx, kFy, std::nullopt);
-    const PoseLmResult b = estimate_square_pose(c, kSide, kFx, kFy, X);
+    // The prior a track would have: the previous frame's pose, 3° and 2 cm from this one.
+    Pose prior = X;
+    prior.linear() = Eigen::AngleAxisd(3 * M_PI / 180, random_axis(rng)).toRotationMatrix() * X.linear();
+    prior.translation() += 0.02 * random_axis(rng);
+    const PoseLmResult b = estimate_square_pose(c, kSide, kFx, kFy, prior);
     ASSERT_TRUE(a.ok && b.ok);
     flips_without += rotation_angle_between(a.X_CO, X) > 10 * M_PI / 180;
     flips_with += rotation_angle_between(b.X_CO, X) > 10 * M_PI / 180;
+    // Without a prior the better fit is chosen: the ratio to the other solution is <= 1.
     EXPECT_GE(a.ambiguity_ratio, 0.0);
     EXPECT_LE(a.ambiguity_ratio, 1.0);
+    if (b.has_other && b.reprojection_rms_px > b.other_rms_px) {
+      ++prior_chose_worse_fit;
+      EXPECT_GT(b.ambiguity_ratio, 1.0);  // the ratio describes the published pose
+    }
     z_err.push_back(b.X_CO.translation().z() - X.translation().z());
     z_sd.push_back(std::sqrt(b.covariance(2, 2)));
     EXPECT_TRUE(b.covariance.isApprox(b.covariance.transpose(), 1e-9));
   }
-  std::printf("planar flips at 2.8 m, 0.2 px noise: %d/200 without prior, %d/200 with prior\n", flips_without, flips_with);
+  std::printf("planar flips at 2.8 m, 0.2 px noise: %d/200 without prior, %d/200 with a prior 3 deg / 2 cm off "
+              "(it chose the worse fit in %d)\n", flips_without, flips_with, prior_chose_worse_fit);
   // Some noisy far views have no minimum near the truth at all (rotation of a 21 px square
-  // is weakly observed): the prior cannot help there (measured 42 → 5 of 200 with > 10°).
+  // is weakly observed): the prior cannot help there (measured 47 → 8 of 200 with > 10°).
   EXPECT_GT(flips_without, 20);
-  EXPECT_LE(flips_with, 8);
+  EXPECT_LE(flips_with, 12);
   // Normalised depth errors have roughly unit spread (sigma is estimated from 2 dof, so loose).
   double s = 0;
   for (size_t i = 0; i < z_err.size(); ++i) s += (z_err[i] / z_sd[i]) * (z_err[i] / z_sd[i]);

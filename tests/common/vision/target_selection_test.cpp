@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "vgrasp/vision/marker_detector.hpp"
+#include "vgrasp/vision/marker_pipeline.hpp"
 #include "vgrasp/vision/renderer.hpp"
 
 using namespace vgrasp;
@@ -110,6 +111,67 @@ TEST(TargetSelection, AdaptationFollowsSlowDimmingAndGivesUpWhenTooDark) {
   EXPECT_FALSE(adapt_hsv_range(r.image, r.corners_px, AdaptOptions{}, st));
   EXPECT_TRUE(st.gave_up);
   EXPECT_NE(st.reason.find("dark"), std::string::npos) << st.reason;
+}
+
+// Black and dark-blue markers end to end through the vision server's pipeline: the click,
+// detection, adaptation and pose, while the exposure falls to 45 % and rises to 120 % (the
+// white box stays below saturation: clipped edges bias corners, a separate matter). The
+// black one must not be taken for a colour (noise on a dark patch has a high saturation)
+// and neither may give up (a black target's value is low by definition).
+TEST(TargetSelection, DarkMarkersArePickedDetectedAndFollowedEndToEnd) {
+  const CameraIntrinsics cam = default_synthetic_camera();
+  RenderWorkspace ws;
+  for (const Vec3& bgr : {Vec3(22, 22, 22), Vec3(95, 35, 20)}) {
+    RenderOptions ro;
+    ro.noise_sigma = 3;
+    ro.blur_sigma_px = 0.6;
+    MarkerScene sc;
+    sc.marker_bgr = bgr;
+    sc.X_CO = facing(0.03, 0.02, 0.8, 10);
+    RenderResult r = render_marker_scene(cam, sc, ro, ws);
+    MarkerPipelineOptions po, po_fixed;
+    po_fixed.adapt_to_lighting = false;
+    MarkerPipeline adaptive(po), fixed(po_fixed);
+    const PickResult& p = adaptive.pick(r.image, r.centre_px.x(), r.centre_px.y());
+    std::printf("pick on BGR (%.0f, %.0f, %.0f): hue used %d, range hue %d..%d sat %d..%d val %d..%d\n", bgr.x(), bgr.y(),
+                bgr.z(), p.hue_used, p.range.hue_min, p.range.hue_max, p.range.sat_min, p.range.sat_max,
+                p.range.val_min, p.range.val_max);
+    fixed.pick(r.image, r.centre_px.x(), r.centre_px.y());
+    int lost_adaptive = 0, lost_fixed = 0, wrong = 0;
+    const int frames = 120;
+    for (int f = 0; f < frames; ++f) {
+      const double phase = static_cast<double>(f) / (frames - 1);
+      ro.exposure_gain = phase < 0.5 ? 1.0 - 1.1 * phase : 0.45 + 1.5 * (phase - 0.5);  // 1 → 0.45 → 1.2
+      ro.seed = static_cast<std::uint64_t>(f + 1);
+      r = render_marker_scene(cam, sc, ro, ws);
+      const MarkerDetection& a = adaptive.process(r.image, cam, false);
+      lost_adaptive += !a.found;
+      if (a.found) {
+        double corner_px = 1e9;  // modulo the square's labelling
+        for (int s = 0; s < 4; ++s) {
+          double e = 0;
+          for (int k = 0; k < 4; ++k) e += (a.corners_px[static_cast<std::size_t>(k)] - r.corners_px[static_cast<std::size_t>((k + s) % 4)]).norm() / 4;
+          corner_px = std::min(corner_px, e);
+        }
+        const bool bad = corner_px > 0.5 || (a.X_CO.translation() - r.X_CO.translation()).norm() > 0.01;
+        wrong += bad;
+        if (f == 0 || bad) std::printf("  frame %d: corners %.3f px off, translation %.1f mm off\n", f, corner_px,
+                                       1000 * (a.X_CO.translation() - r.X_CO.translation()).norm());
+      } else if (lost_adaptive == 1) {
+        std::printf("  frame %d LOST: %s\n", f, a.lost_reason.c_str());
+      }
+      for (const auto& note : adaptive.take_notes()) ADD_FAILURE() << "BGR " << bgr.transpose() << ": " << note;
+      // The same frames with adaptation off.
+      lost_fixed += !fixed.process(r.image, cam, false).found;
+    }
+    std::printf("marker BGR (%.0f, %.0f, %.0f), exposure 1 -> 0.45 -> 1.2: lost %d/%d adapted, %d/%d with the picked range; "
+                "range now val %d..%d sat %d..%d\n",
+                bgr.x(), bgr.y(), bgr.z(), lost_adaptive, frames, lost_fixed, frames, adaptive.range().val_min,
+                adaptive.range().val_max, adaptive.range().sat_min, adaptive.range().sat_max);
+    EXPECT_EQ(p.hue_used, bgr.x() != bgr.y()) << "a grey patch is selected by value, a coloured one by hue";
+    EXPECT_EQ(lost_adaptive, 0) << bgr.transpose();
+    EXPECT_EQ(wrong, 0) << bgr.transpose();
+  }
 }
 
 TEST(TargetSelection, AdaptationGivesUpWhenTheHueDrifts) {

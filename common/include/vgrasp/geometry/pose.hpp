@@ -25,6 +25,11 @@ Vec3 rotation_log(const Mat3& R);
 /// The rotation matrix of a rotation vector (Rodrigues' formula; exact near zero).
 Mat3 rotation_exp(const Vec3& omega);
 
+/// The left Jacobian of SO(3) at rotation vector phi: exp(phi + d) ≈ exp(J_l(phi)·d)·exp(phi)
+/// for a small d. It maps a perturbation of a rotation vector (e.g. OpenCV's Rodrigues
+/// rvec) to the rotation increment δω applied on the left: δω = J_l(phi)·d.
+Mat3 rotation_left_jacobian(const Vec3& phi);
+
 /// Angle (radians, [0, pi]) of the relative rotation between two poses.
 double rotation_angle_between(const Pose& a, const Pose& b);
 

@@ -44,8 +44,12 @@ struct MarkerDetection {
   Vec2 centre_px = Vec2::Zero();     ///< image of the square's centre (diagonal intersection)
   Pose X_CO = Pose::Identity();      ///< marker in camera, metres
   double reprojection_rms_px = 0;
-  Mat6 covariance = Mat6::Zero();    ///< of [t (m); rotation vector (rad)], camera frame
-  double ambiguity_ratio = 0;        ///< RMS of the better / RMS of the other pose solution (0..1)
+  /// Of [t (m); δω (rad)], camera frame: δω is the small rotation applied on the left,
+  /// R_CO ← exp(δω)·R_CO (both detectors).
+  Mat6 covariance = Mat6::Zero();
+  /// Reprojection RMS of X_CO / of X_CO_alternative: above 1 when a verified track chose
+  /// the branch that fits less well; 0 when there is no other solution.
+  double ambiguity_ratio = 0;
   /// The other pose solution (the planar flip) and its reprojection RMS; how far it turns
   /// the marker from X_CO. pose_ambiguous: it fits about as well and nothing decided
   /// between them (fast detector only; see MarkerDetectorConfig::ambiguity_*).

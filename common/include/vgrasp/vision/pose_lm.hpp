@@ -30,7 +30,7 @@ struct PoseLmResult {
   bool ok = false;              ///< false only for degenerate input (then X_CO is identity)
   Pose X_CO = Pose::Identity();
   double reprojection_rms_px = 0;
-  double ambiguity_ratio = 0;   ///< RMS of the better / RMS of the worse IPPE branch (0..1)
+  double ambiguity_ratio = 0;   ///< RMS of X_CO / other_rms_px (> 1 when the prior chose the worse fit; 0 if no other)
   /// The best solution other than X_CO (turned by more than 1° from it), refined, and its
   /// RMS; has_other false when there is none (then other_rms_px = reprojection_rms_px).
   bool has_other = false;

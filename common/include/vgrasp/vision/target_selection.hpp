@@ -29,7 +29,10 @@ struct PickOptions {
   int hue_margin = 8;            ///< hue units (2°)
   int sat_margin = 50;
   int val_margin = 60;
-  double low_sat_threshold = 45; ///< below: hue is meaningless, select by value
+  double low_sat_threshold = 45; ///< median saturation below: hue is meaningless, select by value
+  /// Median chroma (max − min of B, G, R, 0..255) below: the same. On a dark patch sensor
+  /// noise alone gives a high saturation (S = chroma / value) and a random hue.
+  double low_chroma_threshold = 20;
   double percentile_lo = 0.1, percentile_hi = 0.9;
 };
 
@@ -46,7 +49,10 @@ PickResult hsv_range_from_pick(const cv::Mat& bgr, int u, int v, const PickOptio
 struct AdaptOptions {
   double rate = 0.15;            ///< EMA weight of the new frame
   int sat_margin = 50, val_margin = 60;
-  int min_val = 35;              ///< value (p10) below this: give up ("too dark")
+  /// Coloured target: chroma (max − min of B, G, R; p10 over the square) below this, its hue
+  /// is mostly noise: give up ("too dark for its colour"). Chroma, not value: a dark blue
+  /// at value 40 still has a clear hue, a red at value 40 under noise may not.
+  int min_chroma = 15;
   int min_sat = 50;              ///< saturation (p10) below this: give up ("washed out")
   int max_hue_drift = 10;        ///< hue units from the anchor
 };
@@ -56,6 +62,7 @@ struct AdaptState {
   int hue_anchor = 0;
   bool hue_used = true;
   double sat_lo = 0, val_lo = 0;  ///< smoothed p10 of the tracked region
+  double sat_hi = 0, val_hi = 0;  ///< smoothed p90 (a grey, black or white target's upper bounds)
   bool gave_up = false;
   std::string reason;            ///< why it gave up (empty otherwise)
   int updates = 0;
@@ -65,7 +72,9 @@ AdaptState make_adapt_state(const PickResult& pick);
 
 /// Updates `state` from the interior of the tracked square (corners in pixels, any order
 /// around the square). Returns true while adapting; false once it has given up (the range
-/// is then left as it was).
+/// is then left as it was). A coloured target (hue used) adapts sat_min and val_min and
+/// gives up when too dark or washed out; a weakly saturated one (black, grey, white: the
+/// range is a value window) adapts val_min, val_max and sat_max, whatever its brightness.
 bool adapt_hsv_range(const cv::Mat& bgr, const std::array<Vec2, 4>& corners_px, const AdaptOptions& opt,
                      AdaptState& state);
 
