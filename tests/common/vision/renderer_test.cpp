@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include <gtest/gtest.h>
+#include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "vgrasp/vision/marker_types.hpp"
@@ -66,12 +67,25 @@ TEST(Renderer, GroundTruthCornersAreDistortedProjectionsAndSitOnTheRenderedEdges
   const RenderResult r = render_marker_scene(cam, scene, opt, ws);
   ASSERT_TRUE(r.corners_in_image);
   const auto cO = marker_corners_O(scene.marker_side_m);
+  // Independently of our projection code: OpenCV's projectPoints with the same K and Brown
+  // coefficients, and its undistortPoints back to the pinhole projection.
+  std::vector<cv::Point3d> object;
+  for (const Vec3& c : cO) object.emplace_back(c.x(), c.y(), c.z());
+  const Eigen::AngleAxisd aa(scene.X_CO.linear());
+  const Vec3 rv = aa.axis() * aa.angle(), tv = scene.X_CO.translation();
+  std::vector<cv::Point2d> projected;
+  cv::projectPoints(object, cv::Vec3d(rv.x(), rv.y(), rv.z()), cv::Vec3d(tv.x(), tv.y(), tv.z()), cv::Mat(cam.K_cv()),
+                    cam.distortion_cv(), projected);
+  std::vector<cv::Point2d> gt, undistorted;
+  for (const Vec2& c : r.corners_px) gt.emplace_back(c.x(), c.y());
+  cv::undistortPoints(gt, undistorted, cv::Mat(cam.K_cv()), cam.distortion_cv(), cv::noArray(), cv::noArray(),
+                      cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-14));
   for (int k = 0; k < 4; ++k) {
-    const Vec2 expect = project_point_px(cam, scene.X_CO * cO[k]);
-    EXPECT_NEAR((r.corners_px[k] - expect).norm(), 0.0, 1e-9);
-    // Undistorting the GT corner returns the pinhole projection.
+    EXPECT_NEAR(r.corners_px[k].x(), projected[static_cast<std::size_t>(k)].x, 1e-6);
+    EXPECT_NEAR(r.corners_px[k].y(), projected[static_cast<std::size_t>(k)].y, 1e-6);
     const Vec3 p = scene.X_CO * cO[k];
-    EXPECT_NEAR((undistort_pixel(cam, r.corners_px[k]) - Vec2(p.x() / p.z(), p.y() / p.z())).norm(), 0.0, 1e-10);
+    EXPECT_NEAR(undistorted[static_cast<std::size_t>(k)].x, p.x() / p.z(), 1e-8);
+    EXPECT_NEAR(undistorted[static_cast<std::size_t>(k)].y, p.y() / p.z(), 1e-8);
   }
   // Along each (curved) edge, the red coverage across the edge changes by half at the GT edge
   // position: check at the midpoint of edge 1-2 (top edge, roughly horizontal).
