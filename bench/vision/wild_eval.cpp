@@ -7,6 +7,7 @@
 // marker), as `detect --calib DIR/camera.yaml --picks DIR/picks.csv DIR` reads them.
 // Seeds 1–1000 are the tuning set; 100001 and above were never tuned on.
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -74,7 +75,8 @@ int main(int argc, char** argv) {
     MarkerWorkspace ws;
     int n = 0, found = 0, wrong = 0, small = 0, found_small = 0, ambiguous = 0, ambiguous_wrong = 0;
     std::map<std::string, int> reasons;
-    std::vector<double> corner, trans;
+    std::vector<double> corner, trans, nees_full;
+    std::array<double, 6> nees_axis{};
     for (int k = 0; k < count; ++k) {
       const WildScene sc = sample_wild_scene(first + k, kind, cam);
       const WildRender r = render_wild_scene(cam, sc, rws);
@@ -149,11 +151,42 @@ int main(int argc, char** argv) {
       }
       corner.push_back(e.corner_px);
       trans.push_back(100 * e.translation_frac);
+      {  // NEES of the published covariance, the truth in the detector's labelling
+        int s = 0;
+        double best = 1e300;
+        for (int k = 0; k < 4; ++k) {
+          double ce = 0;
+          for (int i = 0; i < 4; ++i)
+            ce += (d.corners_px[static_cast<std::size_t>(i)] - r.truth.corners_px[static_cast<std::size_t>((i + k) % 4)]).squaredNorm();
+          if (ce < best) best = ce, s = k;
+        }
+        Pose X_gt = r.truth.X_CO;
+        X_gt.linear() = X_gt.linear() * Eigen::AngleAxisd(-s * M_PI / 2, Vec3::UnitZ()).toRotationMatrix();
+        Eigen::Matrix<double, 6, 1> err;
+        err.head<3>() = d.X_CO.translation() - X_gt.translation();
+        err.tail<3>() = rotation_log(d.X_CO.linear() * X_gt.linear().transpose());
+        for (int i = 0; i < 6; ++i) nees_axis[static_cast<std::size_t>(i)] += err(i) * err(i) / d.covariance(i, i);
+        nees_full.push_back(err.dot(d.covariance.ldlt().solve(err)));
+        if (verbose && nees_full.back() > 100)
+          std::printf("  NEES %.0f corners %.3f px rms %.3f | %s\n", nees_full.back(), e.corner_px, d.reprojection_rms_px,
+                      sc.describe().c_str());
+      }
     }
     std::printf("%-15s %4d images: FOUND %4d (%.1f %%), wrong %d; AMBIGUOUS %d (wrong branch %d); side < 12 px: %d "
                 "(found %d); corners median %.3f px, translation median %.3f %% of distance\n",
                 to_string(kind), n, found, 100.0 * found / std::max(n, 1), wrong, ambiguous, ambiguous_wrong, small,
                 found_small, median(corner), median(trans));
+    if (!nees_full.empty()) {
+      const double m = static_cast<double>(nees_full.size());
+      std::printf("    NEES per axis (1 expected): t %.2f %.2f %.2f, rotation %.2f %.2f %.2f; full median %.2f (5.35 "
+                  "expected)\n",
+                  nees_axis[0] / m, nees_axis[1] / m, nees_axis[2] / m, nees_axis[3] / m, nees_axis[4] / m,
+                  nees_axis[5] / m, median(nees_full));
+      std::vector<double> q = nees_full;
+      std::sort(q.begin(), q.end());
+      std::printf("    full NEES p90 %.1f (10.6 expected), p99 %.1f (16.8), over 100: %ld of %zu\n", q[q.size() * 9 / 10],
+                  q[q.size() * 99 / 100], std::count_if(q.begin(), q.end(), [](double x) { return x > 100; }), q.size());
+    }
     for (const auto& [r, c] : reasons) std::printf("    LOST %4d  %s\n", c, r.c_str());
   }
   std::printf("mean detection time %.3f ms per image\n", total_us / std::max(frames, 1) / 1000);

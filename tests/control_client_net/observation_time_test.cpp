@@ -2,8 +2,9 @@
 // measured from the Hello/Heartbeat echoes and taken out; an observation captured in
 // this machine's future, or going back in time, is dropped; and a stream that arrives
 // two seconds late never makes the robot step — the age counts, not the arrival.
-#include <cstdio>
+#include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <optional>
 #include <vector>
 
@@ -129,12 +130,18 @@ LoopRun run_loop(std::chrono::nanoseconds delay, std::chrono::seconds run_for, b
   net::asio::steady_timer tick(io);
   std::function<void()> arm;
   auto next = std::chrono::steady_clock::now();
+  auto last = next;
   arm = [&] {
     next += 10ms;
     tick.expires_at(next);
     tick.async_wait([&](const boost::system::error_code& ec) {
       if (ec) return;
-      world.step(0.01);
+      // The robot's clock advances with the wall clock, as a real robot's does: a tick the
+      // machine delayed covers the time it was late (a fixed 10 ms step would let robot time
+      // fall behind the capture stamps on a loaded machine and fake a moving box).
+      const auto now = std::chrono::steady_clock::now();
+      world.step(std::clamp(std::chrono::duration<double>(now - last).count(), 0.001, 0.1));
+      last = now;
       if (world.camera_due()) {
         world.skip_camera_frame();
         const Pose X_CO = world.X_WC().inverse() * world.X_WO();

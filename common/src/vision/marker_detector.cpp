@@ -292,6 +292,13 @@ struct EdgeFit {
   double rms_px = 0;
   double support = 0;
   int valid = 0;
+  // For the corner covariance: the fitted points' weighted centroid and spread along the
+  // line (ideal pixels), their effective number and count.
+  Vec2 centroid = Vec2::Zero();
+  double var_along = 0;
+  double n_eff = 0;
+  int points = 0;
+  double saturated = 0;  ///< share of the scans whose profile has a clipped pixel (a channel >= 254)
 };
 
 // Gradient-weighted edge profile centroids across the segment P→Q (distorted pixels),
@@ -322,7 +329,7 @@ bool fit_edge(const cv::Mat& img, const CameraIntrinsics& cam, const Channel& ch
   const int W = img.cols, H = img.rows;
   const int nb = 2 * band + 3;
   ws.profile.resize(static_cast<size_t>(nb));
-  int attempted = 0, valid = 0;
+  int attempted = 0, valid = 0, saturated_scans = 0;
   // Bins of consecutive scans (mean position, summed weight) → undistorted points.
   const int n_scans = std::max(0, static_cast<int>(std::floor(a_hi) - std::ceil(a_lo)) + 1);
   const int n_pos = (n_scans + std::max(1, n_scans / 48) - 1) / std::max(1, n_scans / 48);
@@ -374,6 +381,14 @@ bool fit_edge(const cv::Mat& img, const CameraIntrinsics& cam, const Channel& ch
     if (w <= 0) continue;
     ++valid;
     const double bcen = wb_ / w;
+    for (int k = 0; k < nb; ++k) {  // a clipped bright side pulls the edge towards the dark one
+      const int b = lo + k;
+      const std::uint8_t* p = img.ptr<std::uint8_t>(major_x ? b : a) + 3 * (major_x ? a : b);
+      if (p[0] >= 254 || p[1] >= 254 || p[2] >= 254) {
+        ++saturated_scans;
+        break;
+      }
+    }
     bw += w;
     ba += w * a;
     bb += w * bcen;
@@ -384,6 +399,7 @@ bool fit_edge(const cv::Mat& img, const CameraIntrinsics& cam, const Channel& ch
   }
   flush();
   fit.valid = valid;
+  fit.saturated = valid > 0 ? static_cast<double>(saturated_scans) / valid : 0.0;
   fit.support = attempted > 0 ? static_cast<double>(valid) / attempted : 0.0;
   if (npts < 2 || valid < 3) return false;
   // Weighted TLS: line through the weighted mean along the principal direction.
@@ -406,10 +422,77 @@ bool fit_edge(const cv::Mat& img, const CameraIntrinsics& cam, const Channel& ch
   fit.line.n = n;
   fit.line.d = n.dot(Vec2(mx, my));
   fit.rms_px = std::sqrt(std::max(0.0, lmin) / W0);
+  double W2 = 0;
+  for (int k = 0; k < npts; ++k) W2 += pts[k].z() * pts[k].z();
+  fit.centroid = Vec2(mx, my);
+  fit.var_along = std::max(1e-9, (tr - lmin) / W0);
+  fit.n_eff = W2 > 0 ? W0 * W0 / W2 : 0.0;
+  fit.points = npts;
   (void)sx;
   (void)sy;
   (void)sw;
   return true;
+}
+
+// Covariance (ideal pixels², 8×8, corners in the order of `ideal`) of the corners as
+// intersections of the four fitted edge lines. Each line's error: an offset at its centroid
+// and an angle, independent, with variances σ²/n_eff and σ²/(n_eff·spread along it), σ² the
+// line fit's residual variance (its points − 2 degrees of freedom) times `factor` (the
+// correlation of neighbouring edge samples), floored, plus the bias clipped profiles may
+// carry (`saturation_bias_px` × the share of clipped scans, as a variance). A
+// corner moves with both its lines: n_aᵀδp = δd_a + s_a·δθ_a (s_a its position along line a
+// from the centroid), the same for line b.
+Eigen::Matrix<double, 8, 8> corner_covariance_from_edges(const std::array<EdgeFit, 4>& fits,
+                                                         const std::array<Vec2, 4>& ideal, double factor,
+                                                         double sigma_floor_px, double saturation_bias_px) {
+  Eigen::Matrix<double, 8, 8> G = Eigen::Matrix<double, 8, 8>::Zero();  // corners ← (offset, angle) per line
+  Eigen::Matrix<double, 8, 1> var_lines;
+  for (int j = 0; j < 4; ++j) {
+    const EdgeFit& f = fits[static_cast<std::size_t>(j)];
+    const double dof = std::max(1, f.points - 2);
+    const double s2 = std::max(factor * f.rms_px * f.rms_px * f.points / dof, sigma_floor_px * sigma_floor_px);
+    const double n = std::max(f.n_eff, 1.0);
+    var_lines(2 * j) = s2 / n;
+    var_lines(2 * j + 1) = s2 / (n * f.var_along);
+  }
+  for (int k = 0; k < 4; ++k) {
+    const int a = (k + 3) % 4, b = k;  // corner k lies on edges k-1 and k
+    const EdgeFit& fa = fits[static_cast<std::size_t>(a)];
+    const EdgeFit& fb = fits[static_cast<std::size_t>(b)];
+    Eigen::Matrix2d A;
+    A.row(0) = fa.line.n.transpose();
+    A.row(1) = fb.line.n.transpose();
+    const Eigen::Matrix2d Ai = A.inverse();
+    const Vec2 ta(-fa.line.n.y(), fa.line.n.x()), tb(-fb.line.n.y(), fb.line.n.x());
+    const double sa = (ideal[static_cast<std::size_t>(k)] - fa.centroid).dot(ta);
+    const double sb = (ideal[static_cast<std::size_t>(k)] - fb.centroid).dot(tb);
+    G.block<2, 1>(2 * k, 2 * a) += Ai.col(0);
+    G.block<2, 1>(2 * k, 2 * a + 1) += sa * Ai.col(0);
+    G.block<2, 1>(2 * k, 2 * b) += Ai.col(1);
+    G.block<2, 1>(2 * k, 2 * b + 1) += sb * Ai.col(1);
+  }
+  Eigen::Matrix<double, 8, 8> S = G * var_lines.asDiagonal() * G.transpose();
+  // Clipping is a bias shared by the clipped edges, not noise: each moves outwards (or each
+  // inwards) by saturation_bias_px × its share of clipped scans. One common unknown shift:
+  // its corner displacement g, variance bias², added as bias²·g·gᵀ.
+  const Vec2 centre = (ideal[0] + ideal[1] + ideal[2] + ideal[3]) / 4;
+  Eigen::Matrix<double, 8, 1> g = Eigen::Matrix<double, 8, 1>::Zero();
+  bool any = false;
+  for (int k = 0; k < 4; ++k) {
+    const int ab[2] = {(k + 3) % 4, k};
+    Eigen::Matrix2d A;
+    Vec2 shift;
+    for (int i = 0; i < 2; ++i) {
+      const EdgeFit& f = fits[static_cast<std::size_t>(ab[i])];
+      A.row(i) = f.line.n.transpose();
+      const double outward = f.line.n.dot(f.centroid - centre) >= 0 ? 1.0 : -1.0;
+      shift(i) = outward * f.saturated;
+      any = any || f.saturated > 0;
+    }
+    g.segment<2>(2 * k) = A.inverse() * shift;
+  }
+  if (any) S += saturation_bias_px * saturation_bias_px * g * g.transpose();
+  return S;
 }
 
 bool intersect(const Line& a, const Line& b, Vec2& p) {
@@ -480,6 +563,8 @@ bool finish(const cv::Mat& img, const CameraIntrinsics& cam, const MarkerDetecto
   std::array<Vec2, 4> ideal;  // undistorted corners in ideal pixel units (fx·x_n, fy·y_n)
   std::array<Vec2, 4> px = hc;
   double worst_rms = 0;
+  std::array<EdgeFit, 4> edge_fits{};  // the final pass's lines, for the corner covariance
+  bool have_edge_fits = false;
   if (cfg.refinement == CornerRefinement::kEdgeLines) {
     for (int pass_i = 0; pass_i < 2; ++pass_i) {
       double min_len = 1e9;
@@ -505,6 +590,7 @@ bool finish(const cv::Mat& img, const CameraIntrinsics& cam, const MarkerDetecto
           return set_reason(out, "corner %.0f: neighbouring edges are parallel", k + 1), false;
         px[k] = normalized_to_pixel(cam, Vec2(ideal[k].x() / cam.fx, ideal[k].y() / cam.fy));
       }
+      if (pass_i == 1) edge_fits = fits, have_edge_fits = true;
     }
   } else {
     if (cfg.refinement == CornerRefinement::kCornerSubPix) {
@@ -648,7 +734,35 @@ bool finish(const cv::Mat& img, const CameraIntrinsics& cam, const MarkerDetecto
   out.X_CO = pr.X_CO;
   out.reprojection_rms_px = pr.reprojection_rms_px;
   out.covariance = pr.covariance;
+  if (have_edge_fits) {
+    // The pose's covariance from the corners' (the edge-line model), through the least
+    // squares the pose solved: H·Jᵀ·Σ_c·J·H, H = (JᵀJ)⁻¹. Should the corners disagree with a
+    // square by more than that model predicts (an unmodelled error), it is scaled up by the
+    // ratio, once that ratio is beyond what noise alone gives 1 time in 20 (3 with 2 dof).
+    const Eigen::Matrix<double, 8, 8> S_src =
+        corner_covariance_from_edges(edge_fits, ideal, cfg.corner_noise_factor, cfg.corner_sigma_floor_px,
+                                     cfg.saturation_bias_px) +
+        cfg.corner_sigma_px * cfg.corner_sigma_px * Eigen::Matrix<double, 8, 8>::Identity();
+    Eigen::Matrix<double, 8, 8> S;
+    for (int i = 0; i < 4; ++i)
+      for (int j = 0; j < 4; ++j)
+        S.block<2, 2>(2 * i, 2 * j) = S_src.block<2, 2>(2 * ((i + s0) % 4), 2 * ((j + s0) % 4));
+    Eigen::Matrix<double, 8, 1> r;
+    Eigen::Matrix<double, 8, 6> J;
+    pose_residuals_jacobian(marker_corners_O(cfg.marker_side_m), corners_n, cam.fx, cam.fy, pr.X_CO, r, &J);
+    Eigen::FullPivLU<Mat6> lu(J.transpose() * J);
+    if (lu.isInvertible()) {
+      const Mat6 H = lu.inverse();
+      const Eigen::Matrix<double, 8, 8> P = Eigen::Matrix<double, 8, 8>::Identity() - J * H * J.transpose();
+      const double expected = (P * S).trace();
+      const double ratio = expected > 0 ? r.squaredNorm() / expected : 1.0;
+      Mat6 cov = H * J.transpose() * S * J * H;
+      if (ratio > 3.0) cov *= ratio;
+      out.covariance = 0.5 * (cov + cov.transpose());
+    }
+  }
   out.ambiguity_ratio = pr.ambiguity_ratio;
+
   out.edge_fit_rms_px = worst_rms;
   out.X_CO_alternative = pr.X_CO_other;
   out.alternative_rms_px = pr.other_rms_px;

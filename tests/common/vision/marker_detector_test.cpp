@@ -1,5 +1,6 @@
 #include "vgrasp/vision/marker_detector.hpp"
 #include "vgrasp/vision/naive_pipeline.hpp"
+#include "vgrasp/vision/pose_lm.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -239,7 +240,7 @@ TEST(MarkerDetector, PartialOcclusionGivesLostOrCorrectNeverWrong) {
 // Both detectors publish the covariance over [t; δω] (R ← exp(δω)·R). The thesis pipeline
 // gets it from OpenCV's Jacobian over the Rodrigues vector; near a half turn (a marker
 // facing the camera: R_CO ≈ diag(1, −1, −1)) the two parametrisations differ most.
-TEST(MarkerDetector, ThesisPipelineCovarianceIsOverTheSameRotationIncrementAsTheFastOne) {
+TEST(MarkerDetector, ThesisPipelineCovarianceIsOverTheRotationIncrement) {
   Fixture f;
   f.cfg.tracking = false;
   NaivePipelineParams naive;
@@ -250,10 +251,13 @@ TEST(MarkerDetector, ThesisPipelineCovarianceIsOverTheSameRotationIncrementAsThe
     const MarkerDetection thesis = detect_marker_naive(r.image, f.cam, naive);
     ASSERT_TRUE(fast.found && thesis.found) << fast.lost_reason << " / " << thesis.lost_reason;
     ASSERT_LT(rotation_angle_between(fast.X_CO, thesis.X_CO), 5 * M_PI / 180);
-    // The shape of the rotation block (the residual scales differ: 0.03 px and 1 px corners).
-    const Mat3 a = fast.covariance.bottomRightCorner<3, 3>() / fast.covariance.bottomRightCorner<3, 3>().trace();
+    // The shape of the rotation block against the same model in δω from our own analytic
+    // Jacobian: independent corner noise, σ²·(JᵀJ)⁻¹ at the thesis pipeline's pose (the fast
+    // detector's own covariance models correlated corner errors, a different shape).
+    const Mat6 iid = square_pose_covariance_floor(thesis.X_CO, 0.10, f.cam.fx, f.cam.fy, 1.0);
+    const Mat3 a = iid.bottomRightCorner<3, 3>() / iid.bottomRightCorner<3, 3>().trace();
     const Mat3 b = thesis.covariance.bottomRightCorner<3, 3>() / thesis.covariance.bottomRightCorner<3, 3>().trace();
-    EXPECT_LT((a - b).norm(), 0.1) << "fast\n" << a << "\nthesis\n" << b;
+    EXPECT_LT((a - b).norm(), 0.1) << "expected\n" << a << "\nthesis\n" << b;
     ++compared;
   }
   EXPECT_EQ(compared, 3);

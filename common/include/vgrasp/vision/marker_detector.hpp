@@ -89,6 +89,21 @@ struct MarkerDetectorConfig {
   /// branch published in 1000 cluttered views (tuning seeds; 21 % ambiguous).
   double ambiguity_min_angle_deg = 5.0;
   double ambiguity_sigmas = 4.0;
+  /// The corner noise model behind the published covariance (edge-line refinement): each
+  /// edge line's residual variance times this factor (neighbouring edge samples share blur
+  /// and noise, so the fit's residuals understate its error), floored at this sigma.
+  /// Checked on rendered views (covariance_consistency_test: corner_sigma_px chosen on seed
+  /// 77, seed 91 held out; the factor is 1: the line fits' own residuals).
+  double corner_noise_factor = 1.0;
+  double corner_sigma_floor_px = 0.005;
+  /// Plus an independent error per corner coordinate (what the lines do not explain: the
+  /// pixel lattice, the blur's rounding of the corner), sigma in pixels.
+  double corner_sigma_px = 0.003;
+  /// An edge whose bright side is clipped (a channel at 254–255: overexposure) is pulled
+  /// towards the dark side, the same way on all four: a bias the residuals cannot show. Its
+  /// line offset gets this sigma times the share of clipped scans, shared by the four lines
+  /// (chosen at exposure ×1.3, blur 0.7 px on seed 77: translation NEES 38 → about 1).
+  double saturation_bias_px = 0.03;
   bool thesis_morphology = false;   ///< opening + dilation 3×3 before labelling (see above)
   bool tracking = true;
   double roi_margin_frac = 0.35;    ///< tracking window margin, fraction of the marker side
