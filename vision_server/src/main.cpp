@@ -61,6 +61,9 @@ int main(int argc, char** argv) {
   app.add_option("--pick", pick, "pick the target colour at pixel U,V of the first frame");
   app.add_option("--marker-side", o.marker_side_m, "marker side length, metres")->capture_default_str();
   app.add_option("--max-frames", o.max_frames, "stop after N frames (0 = never)");
+  app.add_option("--wait-clients", o.wait_for_clients,
+                 "start the source once this many clients are connected (file sources: no frame before anyone "
+                 "listens)");
   std::string pipeline = "fast";
   app.add_option("--pipeline", pipeline, "fast (default: sub-pixel detector with tracking) | thesis (plain OpenCV, §6.1)")
       ->check(CLI::IsMember({"fast", "thesis"}))
@@ -117,7 +120,10 @@ int main(int argc, char** argv) {
     net::asio::io_context io;
     vision_server::VisionServer server(io, o);
     net::asio::signal_set signals(io, SIGINT, SIGTERM);
+    bool shut = false;
     auto shutdown = [&](const std::string& why) {
+      if (shut) return;
+      shut = true;
       log::info("shutting down: {} ({} frames, {} with the marker found)", why, server.stats().frames.load(),
                 server.stats().found.load());
       signals.cancel();
@@ -127,7 +133,8 @@ int main(int argc, char** argv) {
     signals.async_wait([&](const boost::system::error_code& ec, int sig) {
       if (!ec) shutdown(sig == SIGINT ? "SIGINT" : "SIGTERM");
     });
-    server.on_source_end = [&] { shutdown("source ended"); };
+    // The last observations are written before the clients are closed.
+    server.on_source_end = [&] { server.after_drain([&] { shutdown("source ended"); }); };
     server.start();
     io.run();
     return 0;

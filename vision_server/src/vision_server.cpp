@@ -100,7 +100,45 @@ void VisionServer::start() {
   server_.start();
   log::info("vision server listening on {}:{}, source {}, camera {}x{} fx {:.1f}", options_.server.bind_address,
             server_.port(), source_->name(), camera_.width, camera_.height, camera_.fx);
+  if (options_.wait_for_clients == 0) start_pipeline();
+  else log::info("waiting for {} client(s) before starting the source", options_.wait_for_clients);
+}
+
+void VisionServer::start_pipeline() {
+  if (pipeline_.joinable() || stopping_) return;
   pipeline_ = std::thread([this] { pipeline_loop(); });
+}
+
+struct VisionServer::Drain {
+  explicit Drain(asio::io_context& io) : timer(io) {}
+  asio::steady_timer timer;
+  std::chrono::steady_clock::time_point deadline;
+  std::function<void()> done;
+};
+
+void VisionServer::after_drain(std::function<void()> done, std::chrono::milliseconds timeout) {
+  auto d = std::make_shared<Drain>(io_);
+  d->deadline = std::chrono::steady_clock::now() + timeout;
+  d->done = std::move(done);
+  auto alive = alive_;
+  asio::post(io_, [this, d, alive] {
+    if (*alive) drain_step(d);
+  });
+}
+
+void VisionServer::drain_step(const std::shared_ptr<Drain>& d) {
+  const std::size_t queued = server_.queued_frames();
+  if (queued == 0 || std::chrono::steady_clock::now() >= d->deadline) {
+    if (queued > 0) log::warn("{} frames still queued after the drain timeout: closing anyway", queued);
+    auto done = std::move(d->done);
+    if (done) done();
+    return;
+  }
+  d->timer.expires_after(std::chrono::milliseconds(10));
+  auto alive = alive_;
+  d->timer.async_wait([this, d, alive](const boost::system::error_code& ec) {
+    if (!ec && *alive) drain_step(d);
+  });
 }
 
 void VisionServer::stop() {
@@ -122,7 +160,10 @@ v1::Envelope VisionServer::camera_info_envelope() const {
   return e;
 }
 
-void VisionServer::on_client_ready(const net::Session::Ptr& s) { s->send(camera_info_envelope()); }
+void VisionServer::on_client_ready(const net::Session::Ptr& s) {
+  s->send(camera_info_envelope());
+  if (options_.wait_for_clients > 0 && server_.ready_client_count() >= options_.wait_for_clients) start_pipeline();
+}
 
 void VisionServer::on_client_message(const net::Session::Ptr& s, const v1::Envelope& e) {
   switch (e.payload_case()) {

@@ -47,6 +47,9 @@ struct VisionServerOptions {
   bool modelling = true;                 ///< answer ModelRequest
   io::ImageLimits model_limits;          ///< what one ModelRequest may ask of the decoder
   std::size_t model_queue = 2;           ///< ModelRequests waiting, over all clients
+  /// Hold the source until this many clients are connected (--wait-clients): a file
+  /// source's first frames are then not processed before anyone listens. 0 = start at once.
+  std::size_t wait_for_clients = 0;
 };
 
 struct VisionServerStats {
@@ -65,6 +68,9 @@ class VisionServer {
   void start();
   /// Stops the pipeline and closes every client. Call on the io thread.
   void stop();
+  /// Calls `done` on the io thread once every client's queued frames are written (the last
+  /// observations of a source that ended), or after `timeout`.
+  void after_drain(std::function<void()> done, std::chrono::milliseconds timeout = std::chrono::milliseconds(2000));
 
   std::uint16_t port() const { return server_.port(); }
   const VisionServerStats& stats() const { return stats_; }
@@ -75,6 +81,9 @@ class VisionServer {
 
  private:
   void pipeline_loop();
+  void start_pipeline();
+  struct Drain;
+  void drain_step(const std::shared_ptr<Drain>& d);
   void on_client_ready(const net::Session::Ptr& s);
   void on_client_message(const net::Session::Ptr& s, const v1::Envelope& e);
   void handle_set_target(const net::Session::Ptr& s, const v1::SetTarget& t);
