@@ -50,7 +50,7 @@ int main(int argc, char** argv) {
   app.add_option("--fps", o.source_options.fps, "frame pacing for synthetic and file sources (0 = flat out)")
       ->capture_default_str();
   app.add_flag("--loop", o.source_options.loop, "restart video / image sources at their end");
-  app.add_option("--max-surround-change", o.detector.max_surround_change,
+  app.add_option("--max-surround-change", o.marker.detector.max_surround_change,
                  "reject a square whose surround differs along one edge by this fraction of its contrast (an occluder's "
                  "edge); 0.3 for photos of markers with a margin, 0 = off (default: a marker as wide as its face)")
       ->check(CLI::Range(0.0, 10.0));
@@ -59,7 +59,7 @@ int main(int argc, char** argv) {
   app.add_option("--seed", o.source_options.seed, "synthetic source noise seed")->capture_default_str();
   app.add_option("--hsv", hsv, "initial target range HMIN,HMAX,SMIN,SMAX,VMIN,VMAX (OpenCV scale; HMIN>HMAX wraps)");
   app.add_option("--pick", pick, "pick the target colour at pixel U,V of the first frame");
-  app.add_option("--marker-side", o.marker_side_m, "marker side length, metres")->capture_default_str();
+  app.add_option("--marker-side", o.marker.marker_side_m, "marker side length, metres")->capture_default_str();
   app.add_option("--max-frames", o.max_frames, "stop after N frames (0 = never)");
   app.add_option("--wait-clients", o.wait_for_clients,
                  "start the source once this many clients are connected (file sources: no frame before anyone "
@@ -99,9 +99,9 @@ int main(int argc, char** argv) {
 
   try {
     log::setup_logging("vision_server", log_level, log_file);
-    if (!hsv.empty()) o.initial_range = parse_hsv(hsv);
+    if (!hsv.empty()) o.marker.initial_range = parse_hsv(hsv);
     if (!pick.empty()) o.pick_first_frame = parse_uv(pick);
-    o.thesis_pipeline = pipeline == "thesis";
+    o.marker.thesis_pipeline = pipeline == "thesis";
     if (!o.annotate_dir.empty()) std::filesystem::create_directories(o.annotate_dir);
     if (o.show && !std::getenv("DISPLAY") && !std::getenv("WAYLAND_DISPLAY") && !std::getenv("QT_QPA_PLATFORM"))
       throw std::runtime_error("--show needs a display: DISPLAY is not set");
@@ -114,7 +114,7 @@ int main(int argc, char** argv) {
       o.source_options.sim_tls = sim_client.tls;
       o.source_options.sim_tls_server_name = sim_client.tls_server_name;
     }
-    o.adapt_to_lighting = !no_adapt;
+    o.marker.adapt_to_lighting = !no_adapt;
     o.server.session.heartbeat_period = std::chrono::milliseconds(heartbeat_ms);
     o.server.session.max_message_bytes = max_message_bytes;
     net::asio::io_context io;

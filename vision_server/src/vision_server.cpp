@@ -77,11 +77,11 @@ VisionServer::VisionServer(asio::io_context& io, VisionServerOptions options)
                                     [this](const net::Session::Ptr& s, const v1::Envelope& e) {
                                       on_client_message(s, e);
                                     }}),
-      range_(options_.initial_range) {
+      range_(options_.marker.initial_range) {
   const std::string problem = range_.validate();
   if (!problem.empty()) throw std::runtime_error("--hsv: " + problem);
-  if (!(options_.marker_side_m > 0.005 && options_.marker_side_m < 5.0))
-    throw std::runtime_error("--marker-side: expected 0.005..5 m, got " + std::to_string(options_.marker_side_m));
+  if (!(options_.marker.marker_side_m > 0.005 && options_.marker.marker_side_m < 5.0))
+    throw std::runtime_error("--marker-side: expected 0.005..5 m, got " + std::to_string(options_.marker.marker_side_m));
   if (options_.modelling) {
     std::optional<stereo::StereoRig> rig;
     if (!options_.stereo_calibration_path.empty()) rig = io::load_stereo_calibration(options_.stereo_calibration_path);
@@ -210,7 +210,7 @@ void VisionServer::handle_set_target(const net::Session::Ptr& s, const v1::SetTa
       frame = latest_frame_;
     }
     if (frame.empty()) return error(v1::NOT_AVAILABLE, "no frame captured yet to pick from");
-    vision::PickOptions opt = options_.pick_options;
+    vision::PickOptions opt = options_.marker.pick_options;
     if (t.pick().patch_radius_px()) opt.patch_radius_px = static_cast<int>(t.pick().patch_radius_px());
     if (t.pick().hue_offset()) opt.hue_margin = static_cast<int>(t.pick().hue_offset());
     if (t.pick().sat_offset()) opt.sat_margin = static_cast<int>(t.pick().sat_offset());
@@ -246,15 +246,7 @@ void VisionServer::handle_set_target(const net::Session::Ptr& s, const v1::SetTa
 
 void VisionServer::pipeline_loop() {
   std::uint64_t seq = 0;
-  vision::MarkerPipelineOptions po;
-  po.marker_side_m = options_.marker_side_m;
-  po.initial_range = options_.initial_range;
-  po.pick_options = options_.pick_options;
-  po.adapt_to_lighting = options_.adapt_to_lighting;
-  po.adapt_options = options_.adapt_options;
-  po.thesis_pipeline = options_.thesis_pipeline;
-  po.detector = options_.detector;
-  vision::MarkerPipeline pipeline(po);
+  vision::MarkerPipeline pipeline(options_.marker);
   std::uint64_t seen_revision = 0;
   log::CountedWarnings warnings;
   std::unique_ptr<OperatorWindow> display;
@@ -325,10 +317,10 @@ void VisionServer::pipeline_loop() {
     }
     const vision::MarkerDetection& d = pipeline.process(frame->bgr, camera, frame->independent);
     for (const std::string& note : pipeline.take_notes()) log::warn("{}", note);
-    if (display) display->show(frame->bgr, camera, d, options_.marker_side_m);
+    if (display) display->show(frame->bgr, camera, d, options_.marker.marker_side_m);
     if (!options_.annotate_dir.empty() && (seq - 1) % std::max<std::uint64_t>(1, options_.annotate_every) == 0) {
       cv::Mat canvas = frame->bgr.clone();
-      vision::draw_detection(canvas, camera, d, options_.marker_side_m);
+      vision::draw_detection(canvas, camera, d, options_.marker.marker_side_m);
       cv::putText(canvas, fmt::format("frame {}  t = {:.2f} s", seq, frame->source_time_s), {10, canvas.rows - 10},
                   cv::FONT_HERSHEY_SIMPLEX, 0.5, {255, 255, 255}, 1, cv::LINE_AA);
       const std::string path = fmt::format("{}/frame_{:06d}.jpg", options_.annotate_dir, seq);
@@ -336,7 +328,7 @@ void VisionServer::pipeline_loop() {
     }
     v1::Envelope e;
     auto* obs = e.mutable_marker_observation();
-    proto::to_proto(d, options_.marker_side_m, *obs);
+    proto::to_proto(d, options_.marker.marker_side_m, *obs);
     obs->set_frame_sequence(seq);
     obs->set_capture_time_ns(frame->capture_time_ns);
     obs->set_source_time_s(frame->source_time_s);

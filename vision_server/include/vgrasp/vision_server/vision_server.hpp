@@ -17,6 +17,7 @@
 #include "vgrasp/vision_server/modelling_service.hpp"
 #include "vgrasp/vision/marker_detector.hpp"
 #include "vgrasp/vision/naive_pipeline.hpp"
+#include "vgrasp/vision/marker_pipeline.hpp"
 #include "vgrasp/vision/target_selection.hpp"
 #include "vgrasp/vision_server/frame_source.hpp"
 
@@ -31,14 +32,10 @@ struct VisionServerOptions {
   bool scale_calibration = false;        ///< frames of another size with the same aspect: scale K
   net::ServerOptions server;
   std::string name = "vision_server";
-  vision::HsvRange initial_range = vision::default_red_range();
-  double marker_side_m = 0.10;
+  /// Marker side, initial range, pick and adaptation options, the detector (or
+  /// --pipeline thesis): the per-frame processing, as `detect` runs it too.
+  vision::MarkerPipelineOptions marker;
   std::optional<std::pair<double, double>> pick_first_frame;  ///< --pick U,V
-  vision::PickOptions pick_options;
-  bool adapt_to_lighting = true;         ///< after a pick, follow slow illumination changes
-  vision::AdaptOptions adapt_options;
-  bool thesis_pipeline = false;          ///< --pipeline thesis: the plain OpenCV §6.1 pipeline
-  vision::MarkerDetectorConfig detector; ///< hsv and marker side are taken from the fields above
   std::uint64_t max_frames = 0;          ///< 0 = until the source ends or stop()
   bool show = false;                     ///< --show: operator window (needs a display); click = pick
   std::string annotate_dir;              ///< --annotate DIR: every annotate_every-th frame as JPEG, detection drawn
