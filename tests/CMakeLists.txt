@@ -53,6 +53,13 @@ if(NOT VGRASP_COMMON_ONLY)
     LABELS integration TIMEOUT 120)
   target_compile_definitions(detect_tool_test PRIVATE VGRASP_DETECT_BIN="$<TARGET_FILE:detect>")
   add_dependencies(detect_tool_test detect)
+  # The README's detect example on the shipped photos: nine frames, some FOUND.
+  add_test(NAME detect_shipped_example
+    COMMAND detect --calib ${PROJECT_SOURCE_DIR}/examples/markers/camera.yaml
+            --picks ${PROJECT_SOURCE_DIR}/examples/markers/picks.csv -o ${PROJECT_BINARY_DIR}/detect_example.jsonl
+            ${PROJECT_SOURCE_DIR}/examples/markers)
+  set_tests_properties(detect_shipped_example PROPERTIES LABELS integration TIMEOUT 60
+    PASS_REGULAR_EXPRESSION "detect: 9 frames: FOUND [1-9]")
   vgrasp_add_test(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/tools/model_tool_test.cpp
     DEPS vgrasp::io nlohmann_json::nlohmann_json LABELS integration TIMEOUT 120)
   target_compile_definitions(model_tool_test PRIVATE VGRASP_MODEL_BIN="$<TARGET_FILE:model>")
