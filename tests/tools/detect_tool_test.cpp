@@ -170,8 +170,9 @@ TEST_F(DetectTool, ReplayedClicksPickTheSquareAndABadPickListIsAClearError) {
   ASSERT_EQ(lines.size(), 8u);
   for (const json& l : lines) {
     ASSERT_TRUE(l.contains("pick_px")) << l.dump();
-    if (l["status"] != "LOST")
+    if (l["status"] != "LOST") {
       EXPECT_LT(corner_error(l, truth_.at(fs::path(l["input"].get<std::string>()).filename().string()).corners_px), 0.5);
+    }
   }
   std::ofstream(dir_ / "typo.csv") << "visible_9.png,10,10\n";
   EXPECT_EQ(run(calib() + " --picks " + (dir_ / "typo.csv").string() + " " + (dir_ / "photos").string(), nullptr, &err),
