@@ -69,15 +69,6 @@ double mean(const std::vector<double>& v) {
   return v.empty() ? 0 : s / v.size();
 }
 
-Pose make_view(const CameraIntrinsics& cam, double dist, double tilt, double az, double roll, double u, double v) {
-  const Vec3 axis(std::cos(az * kD2R), std::sin(az * kD2R), 0);
-  Pose X = Pose::Identity();
-  X.linear() = Eigen::AngleAxisd(roll * kD2R, Vec3::UnitZ()).toRotationMatrix() *
-               Eigen::Vector3d(1, -1, -1).asDiagonal() * Eigen::AngleAxisd(tilt * kD2R, axis).toRotationMatrix();
-  X.translation() = Vec3((u - cam.cx) / cam.fx * dist, (v - cam.cy) / cam.fy * dist, dist);
-  return X;
-}
-
 // Scores detected corners (any order/start) and pose against the ground truth: corners are
 // matched by the best cyclic shift (either orientation), the pose is computed from them.
 void score_corners(const CameraIntrinsics& cam, const RenderResult& gt, std::array<Vec2, 4> c, const Pose* own_pose,
@@ -209,7 +200,7 @@ int main(int argc, char** argv) {
       for (int i = 0; i < 6; ++i) p[i] = a[i] + t * (b[i] - a[i]);
       p[2] = a[2] + 0.2 * t * (b[2] - a[2]);
       MarkerScene sc;
-      sc.X_CO = make_view(cam, p[0], p[1], p[2], p[3], p[4], p[5]);
+      sc.X_CO = marker_view_pose(cam, p[0], p[1], p[2], p[3], p[4], p[5]);
       sc.clutter_seed = static_cast<std::uint64_t>(r);
       ropt.seed = static_cast<std::uint64_t>(r * 1000 + f + 1);
       Frame fr;

@@ -152,16 +152,7 @@ int main(int argc, char** argv) {
       corner.push_back(e.corner_px);
       trans.push_back(100 * e.translation_frac);
       {  // NEES of the published covariance, the truth in the detector's labelling
-        int s = 0;
-        double best = 1e300;
-        for (int k = 0; k < 4; ++k) {
-          double ce = 0;
-          for (int i = 0; i < 4; ++i)
-            ce += (d.corners_px[static_cast<std::size_t>(i)] - r.truth.corners_px[static_cast<std::size_t>((i + k) % 4)]).squaredNorm();
-          if (ce < best) best = ce, s = k;
-        }
-        Pose X_gt = r.truth.X_CO;
-        X_gt.linear() = X_gt.linear() * Eigen::AngleAxisd(-s * M_PI / 2, Vec3::UnitZ()).toRotationMatrix();
+        const Pose X_gt = truth_in_detection_labels(r.truth.corners_px, r.truth.X_CO, d.corners_px);
         Eigen::Matrix<double, 6, 1> err;
         err.head<3>() = d.X_CO.translation() - X_gt.translation();
         err.tail<3>() = rotation_log(d.X_CO.linear() * X_gt.linear().transpose());

@@ -455,6 +455,16 @@ Eigen::Matrix<double, 8, 8> corner_covariance_from_edges(const std::array<EdgeFi
     var_lines(2 * j) = s2 / n;
     var_lines(2 * j + 1) = s2 / (n * f.var_along);
   }
+  // Clipping is a bias shared by the clipped edges, not noise: each moves outwards (or each
+  // inwards) by saturation_bias_px × its share of clipped scans. One common unknown shift:
+  // its corner displacement g, variance bias², added as bias²·g·gᵀ.
+  const Vec2 centre = (ideal[0] + ideal[1] + ideal[2] + ideal[3]) / 4;
+  Eigen::Matrix<double, 8, 1> g = Eigen::Matrix<double, 8, 1>::Zero();
+  bool clipped = false;
+  auto outward_share = [&](const EdgeFit& f) {
+    clipped = clipped || f.saturated > 0;
+    return (f.line.n.dot(f.centroid - centre) >= 0 ? 1.0 : -1.0) * f.saturated;
+  };
   for (int k = 0; k < 4; ++k) {
     const int a = (k + 3) % 4, b = k;  // corner k lies on edges k-1 and k
     const EdgeFit& fa = fits[static_cast<std::size_t>(a)];
@@ -463,6 +473,7 @@ Eigen::Matrix<double, 8, 8> corner_covariance_from_edges(const std::array<EdgeFi
     A.row(0) = fa.line.n.transpose();
     A.row(1) = fb.line.n.transpose();
     const Eigen::Matrix2d Ai = A.inverse();
+    g.segment<2>(2 * k) = Ai * Vec2(outward_share(fa), outward_share(fb));
     const Vec2 ta(-fa.line.n.y(), fa.line.n.x()), tb(-fb.line.n.y(), fb.line.n.x());
     const double sa = (ideal[static_cast<std::size_t>(k)] - fa.centroid).dot(ta);
     const double sb = (ideal[static_cast<std::size_t>(k)] - fb.centroid).dot(tb);
@@ -472,26 +483,7 @@ Eigen::Matrix<double, 8, 8> corner_covariance_from_edges(const std::array<EdgeFi
     G.block<2, 1>(2 * k, 2 * b + 1) += sb * Ai.col(1);
   }
   Eigen::Matrix<double, 8, 8> S = G * var_lines.asDiagonal() * G.transpose();
-  // Clipping is a bias shared by the clipped edges, not noise: each moves outwards (or each
-  // inwards) by saturation_bias_px × its share of clipped scans. One common unknown shift:
-  // its corner displacement g, variance bias², added as bias²·g·gᵀ.
-  const Vec2 centre = (ideal[0] + ideal[1] + ideal[2] + ideal[3]) / 4;
-  Eigen::Matrix<double, 8, 1> g = Eigen::Matrix<double, 8, 1>::Zero();
-  bool any = false;
-  for (int k = 0; k < 4; ++k) {
-    const int ab[2] = {(k + 3) % 4, k};
-    Eigen::Matrix2d A;
-    Vec2 shift;
-    for (int i = 0; i < 2; ++i) {
-      const EdgeFit& f = fits[static_cast<std::size_t>(ab[i])];
-      A.row(i) = f.line.n.transpose();
-      const double outward = f.line.n.dot(f.centroid - centre) >= 0 ? 1.0 : -1.0;
-      shift(i) = outward * f.saturated;
-      any = any || f.saturated > 0;
-    }
-    g.segment<2>(2 * k) = A.inverse() * shift;
-  }
-  if (any) S += saturation_bias_px * saturation_bias_px * g * g.transpose();
+  if (clipped) S += saturation_bias_px * saturation_bias_px * g * g.transpose();
   return S;
 }
 

@@ -525,4 +525,15 @@ SceneQuad scene_quad(const Vec3& p0, const Vec3& ea, const Vec3& eb, const Vec3&
   return q;
 }
 
+Pose marker_view_pose(const CameraIntrinsics& cam, double dist_m, double tilt_deg, double azimuth_deg,
+                      double roll_deg, double u_px, double v_px) {
+  const double d2r = M_PI / 180;
+  const Vec3 axis(std::cos(azimuth_deg * d2r), std::sin(azimuth_deg * d2r), 0);
+  Pose X = Pose::Identity();
+  X.linear() = Eigen::AngleAxisd(roll_deg * d2r, Vec3::UnitZ()).toRotationMatrix() *
+               Eigen::Vector3d(1, -1, -1).asDiagonal() * Eigen::AngleAxisd(tilt_deg * d2r, axis).toRotationMatrix();
+  X.translation() = Vec3((u_px - cam.cx) / cam.fx * dist_m, (v_px - cam.cy) / cam.fy * dist_m, dist_m);
+  return X;
+}
+
 }  // namespace vgrasp::vision

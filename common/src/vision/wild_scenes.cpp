@@ -71,16 +71,6 @@ void make_disc(SceneQuad& q, const Vec3& bgr, const Vec3& background) {
     }
 }
 
-Pose view_pose(double dist, double tilt_deg, double az_deg, double roll_deg, const CameraIntrinsics& cam, double u,
-               double v) {
-  const Vec3 axis(std::cos(az_deg * kD2R), std::sin(az_deg * kD2R), 0);
-  Pose X = Pose::Identity();
-  X.linear() = Eigen::AngleAxisd(roll_deg * kD2R, Vec3::UnitZ()).toRotationMatrix() *
-               Eigen::Vector3d(1, -1, -1).asDiagonal() * Eigen::AngleAxisd(tilt_deg * kD2R, axis).toRotationMatrix();
-  X.translation() = Vec3((u - cam.cx) / cam.fx * dist, (v - cam.cy) / cam.fy * dist, dist);
-  return X;
-}
-
 int corners_inside(const CameraIntrinsics& cam, const Pose& X_CO, double side, double margin, double* min_side) {
   const auto c = marker_corners_O(side);
   int inside = 0;
@@ -215,7 +205,7 @@ WildScene sample_wild_scene(std::uint64_t seed, WildKind kind, const CameraIntri
       u = rng.u(0, cam.width - 1);
       v = rng.u(0, cam.height - 1);
     }
-    const Pose X = view_pose(dist, tilt, az, roll, cam, u, v);
+    const Pose X = marker_view_pose(cam, dist, tilt, az, roll, u, v);
     double min_side = 0;
     const int inside = corners_inside(cam, X, side, 4, &min_side);
     const int inside0 = corners_inside(cam, X, side, 0, nullptr);
@@ -269,8 +259,8 @@ WildRender render_wild_scene(const CameraIntrinsics& cam, const WildScene& scene
   return out;
 }
 
-TruthError compare_to_truth(const std::array<Vec2, 4>& truth_corners_px, const Pose& truth_X_CO,
-                            const std::array<Vec2, 4>& corners_px, const Pose& X_CO) {
+Pose truth_in_detection_labels(const std::array<Vec2, 4>& truth_corners_px, const Pose& truth_X_CO,
+                               const std::array<Vec2, 4>& corners_px, double* corner_px) {
   int best_s = 0;
   double best = 1e300;
   for (int s = 0; s < 4; ++s) {
@@ -278,11 +268,17 @@ TruthError compare_to_truth(const std::array<Vec2, 4>& truth_corners_px, const P
     for (int k = 0; k < 4; ++k) e += (corners_px[k] - truth_corners_px[(k + s) % 4]).norm();
     if (e < best) best = e, best_s = s;
   }
+  if (corner_px) *corner_px = best / 4;
   // Labels shifted by s: the marker frame turned about z by -s·90°.
   Pose X_gt = truth_X_CO;
   X_gt.linear() = truth_X_CO.linear() * Eigen::AngleAxisd(-best_s * M_PI / 2, Vec3::UnitZ()).toRotationMatrix();
+  return X_gt;
+}
+
+TruthError compare_to_truth(const std::array<Vec2, 4>& truth_corners_px, const Pose& truth_X_CO,
+                            const std::array<Vec2, 4>& corners_px, const Pose& X_CO) {
   TruthError e;
-  e.corner_px = best / 4;
+  const Pose X_gt = truth_in_detection_labels(truth_corners_px, truth_X_CO, corners_px, &e.corner_px);
   e.translation_m = (X_CO.translation() - X_gt.translation()).norm();
   e.translation_frac = e.translation_m / std::max(1e-9, X_gt.translation().norm());
   e.rotation_deg = rotation_angle_between(X_CO, X_gt) / kD2R;

@@ -18,15 +18,9 @@ using namespace vgrasp::vision;
 namespace accuracy {
 constexpr double kD2R = M_PI / 180;
 
-Pose sample_view(std::mt19937_64& rng, const CameraIntrinsics& cam, double dist, double tilt_deg, double az_deg,
+Pose sample_view(std::mt19937_64&, const CameraIntrinsics& cam, double dist, double tilt_deg, double az_deg,
                  double roll_deg, double ux, double vy) {
-  (void)rng;
-  const Vec3 axis(std::cos(az_deg * kD2R), std::sin(az_deg * kD2R), 0);
-  Pose X = Pose::Identity();
-  X.linear() = Eigen::AngleAxisd(roll_deg * kD2R, Vec3::UnitZ()).toRotationMatrix() *
-               Eigen::Vector3d(1, -1, -1).asDiagonal() * Eigen::AngleAxisd(tilt_deg * kD2R, axis).toRotationMatrix();
-  X.translation() = Vec3((ux - cam.cx) / cam.fx * dist, (vy - cam.cy) / cam.fy * dist, dist);
-  return X;
+  return marker_view_pose(cam, dist, tilt_deg, az_deg, roll_deg, ux, vy);
 }
 
 // The detector's first-frame labelling rule applied to the ground truth: a square is 4-fold

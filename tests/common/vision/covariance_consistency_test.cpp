@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "accuracy_helpers.hpp"
+#include "vgrasp/vision/wild_scenes.hpp"
 
 using namespace vgrasp;
 using namespace vgrasp::vision;
@@ -50,15 +51,7 @@ Nees measure(std::uint64_t seed, int views, double exposure_gain = 1.0) {
     const MarkerDetection d = detect_marker(r.image, cam, cfg, ws);
     if (!d.found || d.pose_ambiguous) continue;
     // The ground truth in the detector's labelling (the square is four-fold symmetric).
-    int s = 0;
-    double best = 1e300;
-    for (int k = 0; k < 4; ++k) {
-      double e = 0;
-      for (int i = 0; i < 4; ++i) e += (d.corners_px[static_cast<std::size_t>(i)] - r.corners_px[static_cast<std::size_t>((i + k) % 4)]).squaredNorm();
-      if (e < best) best = e, s = k;
-    }
-    Pose X_gt = r.X_CO;
-    X_gt.linear() = r.X_CO.linear() * Eigen::AngleAxisd(-s * M_PI / 2, Vec3::UnitZ()).toRotationMatrix();
+    const Pose X_gt = truth_in_detection_labels(r.corners_px, r.X_CO, d.corners_px);
     if (rotation_angle_between(d.X_CO, X_gt) > 10 * kD2R) continue;  // a planar flip: wrong, not noise
     Eigen::Matrix<double, 6, 1> e;
     e.head<3>() = d.X_CO.translation() - X_gt.translation();

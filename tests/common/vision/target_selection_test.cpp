@@ -5,6 +5,7 @@
 #include "vgrasp/vision/marker_detector.hpp"
 #include "vgrasp/vision/marker_pipeline.hpp"
 #include "vgrasp/vision/renderer.hpp"
+#include "vgrasp/vision/wild_scenes.hpp"
 
 using namespace vgrasp;
 using namespace vgrasp::vision;
@@ -147,12 +148,8 @@ TEST(TargetSelection, DarkMarkersArePickedDetectedAndFollowedEndToEnd) {
       const MarkerDetection& a = adaptive.process(r.image, cam, false);
       lost_adaptive += !a.found;
       if (a.found) {
-        double corner_px = 1e9;  // modulo the square's labelling
-        for (int s = 0; s < 4; ++s) {
-          double e = 0;
-          for (int k = 0; k < 4; ++k) e += (a.corners_px[static_cast<std::size_t>(k)] - r.corners_px[static_cast<std::size_t>((k + s) % 4)]).norm() / 4;
-          corner_px = std::min(corner_px, e);
-        }
+        double corner_px = 0;  // modulo the square's labelling
+        (void)truth_in_detection_labels(r.corners_px, r.X_CO, a.corners_px, &corner_px);
         const bool bad = corner_px > 0.5 || (a.X_CO.translation() - r.X_CO.translation()).norm() > 0.01;
         wrong += bad;
         if (f == 0 || bad) std::printf("  frame %d: corners %.3f px off, translation %.1f mm off\n", f, corner_px,

@@ -118,6 +118,12 @@ struct RenderWorkspace {
   bool ready = false;
 };
 
+/// A view of the marker for test and benchmark sets: its centre at pixel (u, v) and
+/// `dist_m` deep, facing the camera (R_CO = diag(1, −1, −1)) then tilted by `tilt_deg` about
+/// the in-plane axis at `azimuth_deg`, and turned by `roll_deg` about the optical axis.
+Pose marker_view_pose(const CameraIntrinsics& cam, double dist_m, double tilt_deg, double azimuth_deg,
+                      double roll_deg, double u_px, double v_px);
+
 /// Renders the marker scene at `scene.X_CO` through `cam`.
 RenderResult render_marker_scene(const CameraIntrinsics& cam, const MarkerScene& scene,
                                  const RenderOptions& opt, RenderWorkspace& ws);

@@ -73,6 +73,12 @@ struct TruthError {
   bool wrong() const { return rotation_deg > 10 || translation_frac > 0.10 || corner_px > 2.0; }
 };
 
+/// The ground truth in a detection's labelling: the square is four-fold symmetric, so the
+/// truth's labels are shifted cyclically to fit `corners_px` best and its marker frame turned
+/// with them (−s·90° about z). `corner_px`: the mean corner distance after the shift.
+Pose truth_in_detection_labels(const std::array<Vec2, 4>& truth_corners_px, const Pose& truth_X_CO,
+                               const std::array<Vec2, 4>& corners_px, double* corner_px = nullptr);
+
 TruthError compare_to_truth(const std::array<Vec2, 4>& truth_corners_px, const Pose& truth_X_CO,
                             const std::array<Vec2, 4>& corners_px, const Pose& X_CO);
 
