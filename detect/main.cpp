@@ -129,13 +129,11 @@ std::map<std::string, Vec2> read_picks(const std::string& path) {
 }
 
 vision::HsvRange parse_hsv(const std::string& text) {
-  vision::HsvRange r;
-  char extra;
-  if (std::sscanf(text.c_str(), "%d,%d,%d,%d,%d,%d%c", &r.hue_min, &r.hue_max, &r.sat_min, &r.sat_max, &r.val_min,
-                  &r.val_max, &extra) != 6)
-    fail("--hsv: expected HMIN,HMAX,SMIN,SMAX,VMIN,VMAX, got '" + text + "'");
-  if (const auto problem = r.validate(); !problem.empty()) fail("--hsv: " + problem);
-  return r;
+  try {
+    return vision::parse_hsv_range(text);
+  } catch (const std::invalid_argument& e) {
+    fail(std::string("--hsv: ") + e.what());
+  }
 }
 
 Vec2 parse_uv(const std::string& text) {

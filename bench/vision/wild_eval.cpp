@@ -1,6 +1,7 @@
 // Marker detection on cluttered scenes (wild_scenes.hpp): independent images, the
 // detector's default settings, or with the operator's click on the marker in each image.
 //   wild_eval [FIRST_SEED] [COUNT] [--click] [--track] [--verbose] [--write DIR] [--surround F (0.3; 0 = off)]
+//             [--kind visible|partly_outside|half_occluded|absent] [--hsv HMIN,HMAX,SMIN,SMAX,VMIN,VMAX]
 // Prints, per kind, found / wrong / LOST reasons, and corner and translation errors.
 // --write DIR: the images as <kind>_<seed>.jpg, with camera.yaml, truth.csv (marker side,
 // corners and X_CO of each image) and picks.csv (an operator's click on each visible
@@ -40,7 +41,8 @@ int main(int argc, char** argv) {
   std::uint64_t first = 1;
   int count = 200;
   bool click = false, track = false, verbose = false;
-  std::string write_dir;
+  std::string write_dir, only_kind;
+  HsvRange range = default_red_range();
   double surround = 0.3;  // photos of stickers with a margin (MarkerDetectorConfig::max_surround_change)
   std::vector<std::string> pos;
   for (int i = 1; i < argc; ++i) {
@@ -50,6 +52,15 @@ int main(int argc, char** argv) {
     else if (a == "--verbose") verbose = true;
     else if (a == "--write" && i + 1 < argc) write_dir = argv[++i];
     else if (a == "--surround" && i + 1 < argc) surround = std::atof(argv[++i]);
+    else if (a == "--kind" && i + 1 < argc) only_kind = argv[++i];
+    else if (a == "--hsv" && i + 1 < argc) {
+      try {
+        range = parse_hsv_range(argv[++i]);
+      } catch (const std::invalid_argument& e) {
+        std::fprintf(stderr, "wild_eval: --hsv: %s\n", e.what());
+        return 2;
+      }
+    }
     else pos.push_back(a);
   }
   if (pos.size() > 0) first = std::strtoull(pos[0].c_str(), nullptr, 10);
@@ -71,7 +82,14 @@ int main(int argc, char** argv) {
     truth_csv << "file,kind,marker_side_m,u1,v1,u2,v2,u3,v3,u4,v4,tx_m,ty_m,tz_m,qw,qx,qy,qz\n";
     picks_csv << "file,u,v\n";
   }
+  if (!only_kind.empty() &&
+      std::none_of(std::begin(kinds), std::end(kinds), [&](WildKind k) { return only_kind == to_string(k); })) {
+    std::fprintf(stderr, "wild_eval: --kind: expected visible, partly_outside, half_occluded or absent, got '%s'\n",
+                 only_kind.c_str());
+    return 2;
+  }
   for (WildKind kind : kinds) {
+    if (!only_kind.empty() && only_kind != to_string(kind)) continue;
     MarkerWorkspace ws;
     int n = 0, found = 0, wrong = 0, small = 0, found_small = 0, ambiguous = 0, ambiguous_wrong = 0;
     std::map<std::string, int> reasons;
@@ -99,6 +117,7 @@ int main(int argc, char** argv) {
       }
       MarkerDetectorConfig cfg;
       cfg.marker_side_m = sc.scene.marker_side_m;
+      cfg.hsv = range;
       cfg.tracking = track;
       cfg.max_surround_change = surround;
       if (click && kind == WildKind::kVisible) {
@@ -138,7 +157,9 @@ int main(int argc, char** argv) {
       found_small += is_small;
       if (kind != WildKind::kVisible) {
         ++wrong;
-        if (verbose) std::printf("  FOUND on %s | %s\n", to_string(kind), sc.describe().c_str());
+        if (verbose)
+          std::printf("  FOUND on %s rms %.3f px, alternative %.3f px | %s\n", to_string(kind), d.reprojection_rms_px,
+                      d.alternative_rms_px, sc.describe().c_str());
         continue;
       }
       const TruthError e = compare_to_truth(r.truth.corners_px, r.truth.X_CO, d.corners_px, d.X_CO);

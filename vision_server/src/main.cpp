@@ -14,12 +14,11 @@ using namespace vgrasp;
 namespace {
 
 vision::HsvRange parse_hsv(const std::string& text) {
-  vision::HsvRange r;
-  char extra;
-  if (std::sscanf(text.c_str(), "%d,%d,%d,%d,%d,%d%c", &r.hue_min, &r.hue_max, &r.sat_min, &r.sat_max, &r.val_min,
-                  &r.val_max, &extra) != 6)
-    throw std::runtime_error("--hsv: expected HMIN,HMAX,SMIN,SMAX,VMIN,VMAX, got '" + text + "'");
-  return r;
+  try {
+    return vision::parse_hsv_range(text);
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(std::string("--hsv: ") + e.what());
+  }
 }
 
 std::pair<double, double> parse_uv(const std::string& text) {

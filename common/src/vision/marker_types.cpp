@@ -1,6 +1,8 @@
 #include "vgrasp/vision/marker_types.hpp"
 
+#include <cstdio>
 #include <sstream>
+#include <stdexcept>
 
 namespace vgrasp::vision {
 
@@ -23,6 +25,17 @@ std::string HsvRange::validate() const {
 }
 
 HsvRange default_red_range() { return HsvRange{170, 10, 120, 255, 60, 255}; }
+
+HsvRange parse_hsv_range(const std::string& text) {
+  HsvRange r;
+  char extra;
+  if (std::sscanf(text.c_str(), "%d,%d,%d,%d,%d,%d%c", &r.hue_min, &r.hue_max, &r.sat_min, &r.sat_max, &r.val_min,
+                  &r.val_max, &extra) != 6)
+    throw std::invalid_argument("expected HMIN,HMAX,SMIN,SMAX,VMIN,VMAX (six integers), got '" + text + "'");
+  if (const std::string problem = r.validate(); !problem.empty())
+    throw std::invalid_argument(problem + " (in '" + text + "')");
+  return r;
+}
 
 std::array<Vec3, 4> marker_corners_O(double side_m) {
   const double h = side_m / 2;

@@ -32,6 +32,10 @@ struct HsvRange {
 /// The red of the synthetic marker, a reasonable start before the operator picks.
 HsvRange default_red_range();
 
+/// "HMIN,HMAX,SMIN,SMAX,VMIN,VMAX" (OpenCV's scale, HMIN > HMAX wraps). Throws
+/// std::invalid_argument naming what was expected, or the field out of range.
+HsvRange parse_hsv_range(const std::string& text);
+
 /// Per-stage processing times, microseconds, in pipeline order.
 using StageTimes = std::vector<std::pair<std::string, std::uint32_t>>;
 
