@@ -542,9 +542,13 @@ bool finish(const cv::Mat& img, const CameraIntrinsics& cam, const MarkerDetecto
   std::array<Vec2, 4> hc = quad;
   for (int k = 0; k < 4 && run_harris; ++k) {
     const Vec2 outward = (quad[k] - centre).normalized() * (0.7 * step);
-    if (!harris_peak(img, ch, quad[k] + outward, R, hc[k])) {
-      // No positive response (blur, noise, a blunt corner) or the window reaches past the
-      // image: the outline's corner is the first estimate; the edge lines decide.
+    bool own = harris_peak(img, ch, quad[k] + outward, R, hc[k]);
+    for (int o = 0; o < 4 && own; ++o)  // nearer another corner of the outline: not this one
+      if (o != k && (hc[k] - quad[o]).squaredNorm() < (hc[k] - quad[k]).squaredNorm()) own = false;
+    if (!own) {
+      // No positive response (blur, noise, a blunt corner), the window reaches past the
+      // image, or the peak belongs to another corner: the outline's corner is the first
+      // estimate; the edge lines decide.
       hc[k] = quad[k];
     }
   }
@@ -823,6 +827,33 @@ Blob largest_adjacent(const Blob& blob, const std::vector<Blob>& all) {
   return best;
 }
 
+// Samples inside the blob's box that are not the blob's and cannot reach the box's border
+// through other such samples (4-connected): the blob's holes.
+int count_holes(MarkerWorkspace& ws, const Grid& g, const Blob& blob, int lab) {
+  const int bw = blob.i1 - blob.i0 + 1, bh = blob.j1 - blob.j0 + 1;
+  auto own = [&](int i, int j) { return ws.label[static_cast<size_t>(blob.j0 + j) * g.gw + blob.i0 + i] == lab; };
+  ws.mask2.assign(static_cast<size_t>(bw) * bh, 0);  // 1: outside the blob, reached from the border
+  int top = 0, reached = 0;
+  auto push = [&](int i, int j) {
+    const size_t q = static_cast<size_t>(j) * bw + i;
+    if (ws.mask2[q] || own(i, j)) return;
+    ws.mask2[q] = 1;
+    ws.stack[top++] = static_cast<int>(q);
+    ++reached;
+  };
+  for (int i = 0; i < bw; ++i) push(i, 0), push(i, bh - 1);
+  for (int j = 0; j < bh; ++j) push(0, j), push(bw - 1, j);
+  while (top > 0) {
+    const int q = ws.stack[--top];
+    const int i = q % bw, j = q / bw;
+    if (i > 0) push(i - 1, j);
+    if (i + 1 < bw) push(i + 1, j);
+    if (j > 0) push(i, j - 1);
+    if (j + 1 < bh) push(i, j + 1);
+  }
+  return bw * bh - blob.count - reached;
+}
+
 // Segments `win` (a candidate's box, or the tracking window) and finishes the square.
 // `candidate`: the full-frame search's window around one blob.
 bool segment_in(const cv::Mat& img, const CameraIntrinsics& cam, const MarkerDetectorConfig& cfg, MarkerWorkspace& ws,
@@ -862,8 +893,11 @@ bool segment_in(const cv::Mat& img, const CameraIntrinsics& cam, const MarkerDet
   cv::convexHull(ws.pts, ws.hull, false, true);
   double perim = 0;
   const double hull_area = polygon_area(ws.hull, &perim);
+  // Lattice points of the hull (Pick: area + boundary/2 + 1), against the blob's samples
+  // with its holes filled: sensor noise punches pixels out of the colour range inside a
+  // marker, which is not a concavity.
   const double lattice = hull_area / (step * step) + perim / (2.0 * step) + 1.0;
-  const double solidity = blob.count / lattice;
+  const double solidity = (blob.count + count_holes(ws, g, blob, lab)) / lattice;
   if (solidity < cfg.min_solidity) return set_reason(out, "blob not convex (solidity %.2f < %.2f)", solidity, cfg.min_solidity), false;
   std::array<Vec2, 4> quad;
   if (!quad_from_hull(ws.hull, quad)) return set_reason(out, "blob has no quadrilateral outline"), false;
@@ -933,7 +967,16 @@ bool detect_full(const cv::Mat& img, const CameraIntrinsics& cam, const MarkerDe
     if (at_border > 0) return set_reason(out, "square touches the image border"), false;
     return set_reason(out, "no compact blob (%.0f sparse)", sparse), false;
   }
-  std::sort(cands.begin(), cands.end(), [](const Blob& a, const Blob& b) { return a.count > b.count; });
+  // The blob under the operator's click is tried first, whatever its size; then the
+  // others, largest first, up to cfg.max_candidates in all.
+  auto under_click = [&](const Blob& b) {
+    return cfg.click_px && cfg.click_px->x() >= g.px(b.i0) - g.step && cfg.click_px->x() <= g.px(b.i1) + g.step &&
+           cfg.click_px->y() >= g.py(b.j0) - g.step && cfg.click_px->y() <= g.py(b.j1) + g.step;
+  };
+  std::sort(cands.begin(), cands.end(), [&](const Blob& a, const Blob& b) {
+    const bool ca = under_click(a), cb = under_click(b);
+    return ca != cb ? ca : a.count > b.count;
+  });
   if (static_cast<int>(cands.size()) > cfg.max_candidates) cands.resize(static_cast<size_t>(cfg.max_candidates));
   struct Passed {
     MarkerDetection d;
@@ -944,9 +987,7 @@ bool detect_full(const cv::Mat& img, const CameraIntrinsics& cam, const MarkerDe
   MarkerDetection trial;
   for (size_t c = 0; c < cands.size(); ++c) {
     const Blob& b = cands[c];
-    const bool under_click = cfg.click_px && cfg.click_px->x() >= g.px(b.i0) - g.step &&
-                             cfg.click_px->x() <= g.px(b.i1) + g.step && cfg.click_px->y() >= g.py(b.j0) - g.step &&
-                             cfg.click_px->y() <= g.py(b.j1) + g.step;
+    const bool clicked = under_click(b);
     const Blob adj = largest_adjacent(b, all);
     if (split_blob(b, adj, cfg.max_split_ratio)) {
       set_reason(trial, "blob split in parts (occluded?): second part %.0f%% of the largest", 100.0 * adj.count / b.count);
@@ -962,7 +1003,7 @@ bool detect_full(const cv::Mat& img, const CameraIntrinsics& cam, const MarkerDe
       }
     }
     if (c == 0) first_reason = trial.lost_reason;
-    if (under_click && click_reason.empty()) click_reason = trial.lost_reason;
+    if (clicked && click_reason.empty()) click_reason = trial.lost_reason;
   }
   if (passed.empty()) {
     out.lost_reason = !click_reason.empty() ? click_reason : first_reason.empty() ? trial.lost_reason : first_reason;

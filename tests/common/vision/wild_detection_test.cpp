@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <random>
 #include <vector>
 
 #include "vgrasp/vision/marker_detector.hpp"
@@ -70,13 +71,24 @@ Tally run(WildKind kind, bool click, int tolerated_false_found = 0) {
   return t;
 }
 
+// A scene without clutter: the marker facing the camera (R_CO = diag(1, −1, −1)) turned by
+// `yaw_rad` about its vertical axis, at `t_m`.
+MarkerScene plain_scene(double yaw_rad, const Vec3& t_m) {
+  MarkerScene sc;
+  sc.X_CO = Pose::Identity();
+  sc.X_CO.linear() = Eigen::Vector3d(1, -1, -1).asDiagonal() * Eigen::AngleAxisd(yaw_rad, Vec3::UnitY()).toRotationMatrix();
+  sc.X_CO.translation() = t_m;
+  sc.clutter = false;
+  return sc;
+}
+
 TEST(WildDetection, VisibleMarkersNeverGetAWrongPose) {
   const Tally t = run(WildKind::kVisible, false);
   EXPECT_EQ(t.wrong, 0);
   // Measured on these seeds: see the README's perception table; the floors sit a few
   // views below so that a regression of a few percent trips them.
-  EXPECT_GE(t.found, kViews * 55 / 100);
-  EXPECT_GE(t.found + t.ambiguous, kViews * 72 / 100);
+  EXPECT_GE(t.found, kViews * 60 / 100);
+  EXPECT_GE(t.found + t.ambiguous, kViews * 75 / 100);
   ASSERT_FALSE(t.corner_px.empty());
   std::vector<double> c = t.corner_px;
   std::nth_element(c.begin(), c.begin() + c.size() / 2, c.end());
@@ -86,8 +98,8 @@ TEST(WildDetection, VisibleMarkersNeverGetAWrongPose) {
 TEST(WildDetection, WithTheOperatorsClickMoreAreFoundAndNoneWrong) {
   const Tally t = run(WildKind::kVisible, true);
   EXPECT_EQ(t.wrong, 0);
-  EXPECT_GE(t.found, kViews * 60 / 100);
-  EXPECT_GE(t.found + t.ambiguous, kViews * 78 / 100);
+  EXPECT_GE(t.found, kViews * 64 / 100);
+  EXPECT_GE(t.found + t.ambiguous, kViews * 82 / 100);
 }
 
 // The target is none; measured on these seeds: none partly outside or absent, one half
@@ -106,12 +118,7 @@ TEST(WildDetection, NothingIsFoundWhereNoWholeMarkerIs) {
 TEST(WildDetection, ALargerRedBrownSurfaceDoesNotHideTheMarker) {
   const CameraIntrinsics cam = default_synthetic_camera();
   RenderWorkspace rws;
-  MarkerScene sc;
-  sc.X_CO = Pose::Identity();
-  sc.X_CO.linear() = Eigen::Vector3d(1, -1, -1).asDiagonal();
-  sc.X_CO.linear() = sc.X_CO.linear() * Eigen::AngleAxisd(0.4, Vec3::UnitY()).toRotationMatrix();
-  sc.X_CO.translation() = Vec3(0.05, 0.02, 1.2);
-  sc.clutter = false;
+  MarkerScene sc = plain_scene(0.4, Vec3(0.05, 0.02, 1.2));
   SceneQuad wood;
   wood.p0 = Vec3(-3, -3, -0.6);
   wood.ea = Vec3(6, 0, 0);
@@ -129,17 +136,79 @@ TEST(WildDetection, ALargerRedBrownSurfaceDoesNotHideTheMarker) {
   EXPECT_LT(e.corner_px, 0.3);
 }
 
+// A small marker among more than max_candidates larger red objects (strips on the wall
+// behind): the full-frame search tries the blob under the operator's click first, whatever
+// its size (it used to try the eight largest only: "no square at the operator's click").
+TEST(WildDetection, TheClickedBlobIsTriedHoweverManyLargerOnesThereAre) {
+  const CameraIntrinsics cam = default_synthetic_camera();
+  RenderWorkspace rws;
+  MarkerScene sc = plain_scene(0.0, Vec3(0.0, 0.0, 1.6));
+  sc.marker_side_m = 0.05;
+  MarkerDetectorConfig cfg;
+  cfg.marker_side_m = sc.marker_side_m;
+  for (int k = 0; k < cfg.max_candidates + 4; ++k) {  // 4:1 strips, each of more area than the marker
+    const double x = -0.9 + 0.15 * k;
+    sc.extra_quads_O.push_back(scene_quad(Vec3(x, 0.25, -0.3), Vec3(0.04, 0, 0), Vec3(0, 0.16, 0), Vec3(40, 35, 190)));
+  }
+  const RenderResult r = render_marker_scene(cam, sc, RenderOptions{}, rws);
+  Vec2 centre = Vec2::Zero();
+  for (const Vec2& c : r.corners_px) centre += c / 4;
+  cfg.click_px = centre;
+  MarkerWorkspace ws;
+  const MarkerDetection d = detect_marker(r.image, cam, cfg, ws);
+  ASSERT_TRUE(d.found) << d.lost_reason;
+  const TruthError e = compare_to_truth(r.corners_px, r.X_CO, d.corners_px, d.X_CO);
+  EXPECT_LT(e.corner_px, 0.3);
+}
+
+// Sensor noise punches pixels out of the colour range inside a marker; those holes are not
+// a concavity (the blob's solidity counts them as filled), so the marker is still found and
+// its corners, taken from the edges, are as good.
+TEST(WildDetection, HolesInsideTheMarkersBlobAreNotAConcavity) {
+  const CameraIntrinsics cam = default_synthetic_camera();
+  RenderWorkspace rws;
+  const MarkerScene sc = plain_scene(0.5, Vec3(0.02, 0.01, 1.0));
+  const RenderResult r = render_marker_scene(cam, sc, RenderOptions{}, rws);
+  cv::Mat img = r.image.clone();
+  // Grey pixels at random in the marker's inner part (more than 9 px from every edge: outside the edge scans).
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(0, 1);
+  int punched = 0;
+  for (int y = 0; y < img.rows; ++y)
+    for (int x = 0; x < img.cols; ++x) {
+      bool inside = true;
+      for (int k = 0; k < 4 && inside; ++k) {
+        const Vec2 a = r.corners_px[k], b = r.corners_px[(k + 1) % 4];
+        const Vec2 n = Vec2(b.y() - a.y(), a.x() - b.x()).normalized();
+        const Vec2 c = (r.corners_px[0] + r.corners_px[2]) / 2;
+        const double side = (c - a).dot(n) > 0 ? 1 : -1;  // n towards the centre
+        inside = side * (Vec2(x, y) - a).dot(n) > 9;
+      }
+      if (inside && u(rng) < 0.7) {
+        img.at<cv::Vec3b>(y, x) = cv::Vec3b(150, 150, 150);
+        ++punched;
+      }
+    }
+  ASSERT_GT(punched, 200);
+  MarkerWorkspace ws;
+  MarkerDetectorConfig cfg;
+  const MarkerDetection clean = detect_marker(r.image, cam, cfg, ws);
+  ASSERT_TRUE(clean.found) << clean.lost_reason;
+  const MarkerDetection d = detect_marker(img, cam, cfg, ws);
+  ASSERT_TRUE(d.found) << d.lost_reason;
+  const TruthError e0 = compare_to_truth(r.corners_px, r.X_CO, clean.corners_px, clean.X_CO);
+  const TruthError e = compare_to_truth(r.corners_px, r.X_CO, d.corners_px, d.X_CO);
+  std::printf("corner error: %.3f px with the holes, %.3f px without\n", e.corner_px, e0.corner_px);
+  EXPECT_LT(e.corner_px, e0.corner_px + 0.02);
+}
+
 // An occluder (a hand's colour) over 45 % of the marker leaves a clean red rectangle,
 // which a square tilted by 63° would also make; the surround differs along the cut edge,
 // so it is not published.
 TEST(WildDetection, AHalfOccludedMarkerIsLostNotATiltedSquare) {
   const CameraIntrinsics cam = default_synthetic_camera();
   RenderWorkspace rws;
-  MarkerScene sc;
-  sc.X_CO = Pose::Identity();
-  sc.X_CO.linear() = Eigen::Vector3d(1, -1, -1).asDiagonal();
-  sc.X_CO.translation() = Vec3(0.0, 0.0, 0.8);
-  sc.clutter = false;
+  MarkerScene sc = plain_scene(0.0, Vec3(0.0, 0.0, 0.8));
   SceneQuad hand;
   hand.p0 = Vec3(-0.11, -0.11, 0.004);
   hand.ea = Vec3(0.105, 0, 0);  // covers x_O in [-0.05, -0.005]: 45 % of the 10 cm marker

@@ -56,10 +56,10 @@ struct MarkerDetectorConfig {
   double marker_side_m = 0.10;
   CornerRefinement refinement = CornerRefinement::kEdgeLines;  ///< kEdgeLines is more accurate (see test)
   int find_step_px = 4;             ///< decimation of the full-frame search
-  int min_blob_samples = 6;         ///< at find_step_px
+  int min_blob_samples = 4;         ///< at find_step_px
   double min_side_px = 8;           ///< shortest refined side
   double border_margin_px = 2;      ///< corners closer than this to the image border → LOST
-  double min_solidity = 0.85;       ///< blob samples / lattice count of its convex hull
+  double min_solidity = 0.78;       ///< blob samples / lattice count of its convex hull
   double min_quad_hull_ratio = 0.88;///< area of the 4-corner quad / area of the hull
   double max_edge_rms_px = 0.6;     ///< line-fit residual (bent edge = occlusion)
   double min_edge_support = 0.75;   ///< fraction of scans with a clean contrast step
