@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <stdexcept>
+#include <string>
+
 #include "vgrasp/vision/marker_detector.hpp"
 #include "vgrasp/vision/marker_pipeline.hpp"
 #include "vgrasp/vision/renderer.hpp"
@@ -61,6 +64,30 @@ TEST(TargetSelection, WeaklySaturatedPickSelectsByValue) {
   EXPECT_EQ(p.range.hue_max, 179);
   EXPECT_TRUE(hsv_in_range(30, 30, 30, p.range));
   EXPECT_FALSE(hsv_in_range(160, 160, 160, p.range));
+}
+
+// A range typed by a user (--hsv of detect, vision_server, wild_eval): six integers, each
+// field checked; an error names what was expected or which field is out of range.
+TEST(TargetSelection, ATypedRangeIsParsedOrRejectedNamingTheField) {
+  const HsvRange r = parse_hsv_range("172,8,140,255,60,250");
+  EXPECT_EQ(r.hue_min, 172);
+  EXPECT_EQ(r.hue_max, 8);
+  EXPECT_TRUE(r.wraps());
+  EXPECT_EQ(r.sat_min, 140);
+  EXPECT_EQ(r.val_max, 250);
+  auto message = [](const std::string& text) {
+    try {
+      parse_hsv_range(text);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_NE(message("170,10,120,255,60").find("six integers"), std::string::npos);
+  EXPECT_NE(message("170,10,120,255,60,255,1").find("six integers"), std::string::npos);
+  EXPECT_NE(message("170,10,120,255,60,255x").find("six integers"), std::string::npos);
+  EXPECT_NE(message("190,10,120,255,60,255").find("hue_min"), std::string::npos);
+  EXPECT_NE(message("170,10,200,100,60,255").find("sat_min > sat_max"), std::string::npos);
 }
 
 TEST(TargetSelection, PickOutsideTheImageThrowsWithTheValues) {
