@@ -6,7 +6,7 @@ foreach(target codec calibration model config client_config session model_reques
 endforeach()
 target_link_libraries(codec_fuzz PRIVATE vgrasp::proto)
 target_link_libraries(calibration_fuzz PRIVATE vgrasp::io)
-target_link_libraries(model_fuzz PRIVATE vgrasp::io)
+target_link_libraries(model_fuzz PRIVATE vgrasp::io vgrasp::stereo_experiments)
 target_link_libraries(config_fuzz PRIVATE vgrasp::io)
 # The control client's config loader, compiled on its own (control_client_lib needs net).
 target_sources(client_config_fuzz PRIVATE ${PROJECT_SOURCE_DIR}/control_client/src/client_config.cpp)
@@ -17,4 +17,4 @@ target_link_libraries(session_fuzz PRIVATE vgrasp::net_protocol)
 # The modelling service's request answering, compiled on its own (the service needs net).
 target_sources(model_request_fuzz PRIVATE ${PROJECT_SOURCE_DIR}/vision_server/src/model_answer.cpp)
 target_include_directories(model_request_fuzz PRIVATE ${PROJECT_SOURCE_DIR}/vision_server/include)
-target_link_libraries(model_request_fuzz PRIVATE vgrasp::io vgrasp::proto)
+target_link_libraries(model_request_fuzz PRIVATE vgrasp::io vgrasp::proto vgrasp::stereo_experiments)

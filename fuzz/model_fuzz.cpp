@@ -10,7 +10,7 @@
 
 #include "vgrasp/io/operator_script_yaml.hpp"
 #include "vgrasp/io/stereo_calibration_yaml.hpp"
-#include "vgrasp/stereo/example_scene.hpp"
+#include "vgrasp/experiments/example_scene.hpp"
 
 using namespace vgrasp;
 

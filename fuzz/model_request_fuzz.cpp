@@ -10,7 +10,7 @@
 #include <string>
 
 #include "vgrasp/proto/convert.hpp"
-#include "vgrasp/stereo/example_scene.hpp"
+#include "vgrasp/experiments/example_scene.hpp"
 #include "vgrasp/vision_server/model_answer.hpp"
 
 using namespace vgrasp;

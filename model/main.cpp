@@ -25,8 +25,8 @@
 #include "vgrasp/io/operator_script_yaml.hpp"
 #include "vgrasp/io/scene_export.hpp"
 #include "vgrasp/io/stereo_calibration_yaml.hpp"
-#include "vgrasp/stereo/example_scene.hpp"
-#include "vgrasp/stereo/paper_experiments.hpp"
+#include "vgrasp/experiments/example_scene.hpp"
+#include "vgrasp/experiments/paper_experiments.hpp"
 #include "vgrasp/stereo/scene_render.hpp"
 #include "vgrasp/stereo/stereo_calibration.hpp"
 

@@ -1,10 +1,12 @@
 include(GoogleTest)
 # Pure-algorithm tests: one executable per *_test.cpp under tests/common/<area>/.
-vgrasp_add_tests(GLOB ${CMAKE_CURRENT_SOURCE_DIR}/common/*/*_test.cpp DEPS vgrasp::common LABELS unit)
+vgrasp_add_tests(GLOB ${CMAKE_CURRENT_SOURCE_DIR}/common/*/*_test.cpp DEPS vgrasp::common vgrasp::stereo_experiments LABELS unit)
+# The experiment drivers (the paper's experiments reproduced).
+vgrasp_add_tests(GLOB ${CMAKE_CURRENT_SOURCE_DIR}/experiments/*_test.cpp DEPS vgrasp::stereo_experiments LABELS unit)
 
 if(NOT VGRASP_COMMON_ONLY)
   vgrasp_add_tests(GLOB ${CMAKE_CURRENT_SOURCE_DIR}/proto/*_test.cpp DEPS vgrasp::proto LABELS unit)
-  vgrasp_add_tests(GLOB ${CMAKE_CURRENT_SOURCE_DIR}/io/*_test.cpp DEPS vgrasp::io LABELS unit)
+  vgrasp_add_tests(GLOB ${CMAKE_CURRENT_SOURCE_DIR}/io/*_test.cpp DEPS vgrasp::io vgrasp::stereo_experiments LABELS unit)
   # The protocol's state machine, clock offset and authentication, without sockets.
   vgrasp_add_tests(GLOB ${CMAKE_CURRENT_SOURCE_DIR}/net_protocol/*_test.cpp DEPS vgrasp::net_protocol LABELS unit)
 endif()
@@ -12,7 +14,7 @@ endif()
 if(NOT VGRASP_COMMON_ONLY)
   # Loopback integration tests: real servers on ephemeral ports, real clients.
   vgrasp_add_tests(GLOB ${CMAKE_CURRENT_SOURCE_DIR}/net/*_test.cpp
-    DEPS vgrasp::vision_server_lib vgrasp::inspect_lib LABELS integration TIMEOUT 120 SERIAL)
+    DEPS vgrasp::vision_server_lib vgrasp::inspect_lib vgrasp::stereo_experiments LABELS integration TIMEOUT 120 SERIAL)
   target_compile_definitions(tls_test PRIVATE VGRASP_MAKE_CERTS="${PROJECT_SOURCE_DIR}/scripts/make-certs")
   vgrasp_add_tests(GLOB ${CMAKE_CURRENT_SOURCE_DIR}/control_client_net/*_test.cpp
     DEPS vgrasp::vision_server_lib vgrasp::control_client_lib vgrasp::sim_world LABELS integration TIMEOUT 120 SERIAL)
@@ -61,7 +63,7 @@ if(NOT VGRASP_COMMON_ONLY)
   set_tests_properties(detect_shipped_example PROPERTIES LABELS integration TIMEOUT 60
     PASS_REGULAR_EXPRESSION "detect: 9 frames: FOUND [1-9]")
   vgrasp_add_test(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/tools/model_tool_test.cpp
-    DEPS vgrasp::io nlohmann_json::nlohmann_json LABELS integration TIMEOUT 120)
+    DEPS vgrasp::io vgrasp::stereo_experiments nlohmann_json::nlohmann_json LABELS integration TIMEOUT 120)
   target_compile_definitions(model_tool_test PRIVATE VGRASP_MODEL_BIN="$<TARGET_FILE:model>")
   add_dependencies(model_tool_test model)
   # The example that ships with the repository, in one line (README).

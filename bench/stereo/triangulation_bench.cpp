@@ -9,7 +9,7 @@
 #include <benchmark/benchmark.h>
 #include <opencv2/calib3d.hpp>
 
-#include "vgrasp/stereo/paper_constants.hpp"
+#include "vgrasp/experiments/paper_constants.hpp"
 #include "vgrasp/stereo/triangulation.hpp"
 
 namespace {

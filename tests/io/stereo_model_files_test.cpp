@@ -12,7 +12,7 @@
 #include "vgrasp/io/operator_script_yaml.hpp"
 #include "vgrasp/io/scene_export.hpp"
 #include "vgrasp/io/stereo_calibration_yaml.hpp"
-#include "vgrasp/stereo/example_scene.hpp"
+#include "vgrasp/experiments/example_scene.hpp"
 
 namespace vgrasp::io {
 namespace {

@@ -20,7 +20,7 @@
 #include "vgrasp/io/operator_script_yaml.hpp"
 #include "vgrasp/proto/convert.hpp"
 #include "vgrasp/io/stereo_calibration_yaml.hpp"
-#include "vgrasp/stereo/example_scene.hpp"
+#include "vgrasp/experiments/example_scene.hpp"
 
 namespace vgrasp::testing {
 namespace {

@@ -1,9 +1,9 @@
-// Closed-loop trials in one process (sim/trial.hpp) for placements the 200-trial run
+// Closed-loop trials in one process (trials/trial.hpp) for placements the 200-trial run
 // found failing. With perfect perception they isolate the behaviour's own planning.
 #include <gtest/gtest.h>
 
 #include "vgrasp/control/robot_description.hpp"
-#include "vgrasp/sim/trial.hpp"
+#include "vgrasp/trials/trial.hpp"
 
 namespace vgrasp::sim {
 namespace {

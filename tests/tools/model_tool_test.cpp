@@ -13,7 +13,7 @@
 
 #include "../support/temp_dir.hpp"
 #include "vgrasp/io/stereo_calibration_yaml.hpp"
-#include "vgrasp/stereo/paper_constants.hpp"
+#include "vgrasp/experiments/paper_constants.hpp"
 
 namespace vgrasp {
 namespace {

@@ -9,7 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "vgrasp/stereo/edge_features.hpp"
-#include "vgrasp/stereo/paper_constants.hpp"
+#include "vgrasp/experiments/paper_constants.hpp"
 #include "vgrasp/stereo/primitives.hpp"
 #include "vgrasp/stereo/synthetic_render.hpp"
 #include "vgrasp/stereo/triangulation.hpp"

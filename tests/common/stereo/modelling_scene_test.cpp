@@ -11,9 +11,9 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
-#include "vgrasp/stereo/example_scene.hpp"
+#include "vgrasp/experiments/example_scene.hpp"
 #include "vgrasp/stereo/modelling.hpp"
-#include "vgrasp/stereo/paper_constants.hpp"
+#include "vgrasp/experiments/paper_constants.hpp"
 #include "vgrasp/stereo/scene_render.hpp"
 #include "vgrasp/stereo/synthetic_render.hpp"
 

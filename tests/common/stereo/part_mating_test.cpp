@@ -7,7 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "vgrasp/stereo/camera_matrix.hpp"
-#include "vgrasp/stereo/paper_constants.hpp"
+#include "vgrasp/experiments/paper_constants.hpp"
 #include "vgrasp/stereo/triangulation.hpp"
 
 namespace vgrasp::stereo {

@@ -7,7 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "vgrasp/stereo/edge_features.hpp"
-#include "vgrasp/stereo/paper_constants.hpp"
+#include "vgrasp/experiments/paper_constants.hpp"
 #include "vgrasp/stereo/synthetic_render.hpp"
 
 namespace vgrasp::stereo {

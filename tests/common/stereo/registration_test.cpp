@@ -6,7 +6,7 @@
 
 #include <gtest/gtest.h>
 
-#include "vgrasp/stereo/paper_constants.hpp"
+#include "vgrasp/experiments/paper_constants.hpp"
 
 namespace vgrasp::stereo {
 namespace {

@@ -9,8 +9,8 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
-#include "vgrasp/stereo/example_scene.hpp"
-#include "vgrasp/stereo/paper_constants.hpp"
+#include "vgrasp/experiments/example_scene.hpp"
+#include "vgrasp/experiments/paper_constants.hpp"
 #include "vgrasp/stereo/stereo_calibration.hpp"
 #include "vgrasp/stereo/triangulation.hpp"
 #include "vgrasp/vision/renderer.hpp"

@@ -1,11 +1,11 @@
-#include "vgrasp/stereo/paper_experiments.hpp"
+#include "vgrasp/experiments/paper_experiments.hpp"
 
 #include <cmath>
 #include <random>
 
-#include "vgrasp/stereo/example_scene.hpp"
+#include "vgrasp/experiments/example_scene.hpp"
 #include "vgrasp/stereo/modelling.hpp"
-#include "vgrasp/stereo/paper_constants.hpp"
+#include "vgrasp/experiments/paper_constants.hpp"
 #include "vgrasp/stereo/stereo_calibration.hpp"
 #include "vgrasp/stereo/synthetic_render.hpp"
 #include "vgrasp/stereo/triangulation.hpp"

@@ -6,7 +6,7 @@
 
 #include <gtest/gtest.h>
 
-#include "vgrasp/stereo/paper_experiments.hpp"
+#include "vgrasp/experiments/paper_experiments.hpp"
 
 namespace vgrasp::stereo {
 namespace {

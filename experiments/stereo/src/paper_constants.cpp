@@ -1,4 +1,4 @@
-#include "vgrasp/stereo/paper_constants.hpp"
+#include "vgrasp/experiments/paper_constants.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -24,7 +24,7 @@
 
 #include "vgrasp/control/kinematics.hpp"
 #include "vgrasp/io/log.hpp"
-#include "vgrasp/sim/trial.hpp"
+#include "vgrasp/trials/trial.hpp"
 
 using namespace vgrasp;
 using nlohmann::json;

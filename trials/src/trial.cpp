@@ -1,4 +1,4 @@
-#include "vgrasp/sim/trial.hpp"
+#include "vgrasp/trials/trial.hpp"
 
 #include <chrono>
 #include <cmath>
