@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <optional>
 #include <random>
 #include <sstream>
 #include <stdexcept>
@@ -56,15 +57,14 @@ void prepare_rays(const CameraIntrinsics& cam, RenderWorkspace& ws) {
   const std::string err = cam.validate();
   if (!err.empty()) throw std::invalid_argument("render: invalid camera: " + err);
   const int gw = cam.width + 1, gh = cam.height + 1;
-  ws.rays.resize(static_cast<size_t>(gw) * gh);
-  ws.ray_x.resize(ws.rays.size());
-  ws.ray_y.resize(ws.rays.size());
+  ws.ray_x.resize(static_cast<size_t>(gw) * gh);
+  ws.ray_y.resize(ws.ray_x.size());
   for (int j = 0; j < gh; ++j)
     for (int i = 0; i < gw; ++i) {
       const size_t g = static_cast<size_t>(j) * gw + i;
-      ws.rays[g] = undistort_pixel(cam, Vec2(i - 0.5, j - 0.5));
-      ws.ray_x[g] = static_cast<float>(ws.rays[g].x());
-      ws.ray_y[g] = static_cast<float>(ws.rays[g].y());
+      const Vec2 ray = undistort_pixel(cam, Vec2(i - 0.5, j - 0.5));  // undistorted in double, kept in float
+      ws.ray_x[g] = static_cast<float>(ray.x());
+      ws.ray_y[g] = static_cast<float>(ray.y());
     }
   ws.cam = cam;
   ws.ready = true;
@@ -224,7 +224,7 @@ cv::Mat render_quads(const CameraIntrinsics& cam, std::vector<Quad>& quads, cons
   // Pass 1 (quad-major within each grid row, like a rasteriser): nearest hit per
   // pixel-corner ray within each quad's bbox. Rows are independent (parallel, and the
   // result does not depend on the split).
-  const size_t ng = ws.rays.size();
+  const size_t ng = ws.ray_x.size();
   ws.best_t.resize(ng);
   ws.best_q.resize(ng);
   ws.best_a.resize(ng);
@@ -243,8 +243,9 @@ cv::Mat render_quads(const CameraIntrinsics& cam, std::vector<Quad>& quads, cons
       }
     }
   });
-  // Untextured quads have one id and colour: looked up, not shaded, per corner ray.
-  std::vector<Hit> plain(quads.size(), Hit{-2, bg});
+  // Untextured quads have one id and colour: looked up, not shaded, per corner ray (empty
+  // for textured and checkered quads, which are shaded at each hit).
+  std::vector<std::optional<Hit>> plain(quads.size());
   for (size_t k = 0; k < quads.size(); ++k)
     if (!quads[k].texture && !(quads[k].checker_a > 0 && quads[k].checker_b > 0)) plain[k] = shade(quads[k], 0.0, 0.0);
   ws.accum.create(H, W, CV_32FC3);
@@ -273,9 +274,9 @@ cv::Mat render_quads(const CameraIntrinsics& cam, std::vector<Quad>& quads, cons
       for (int i = 0; i < gw; ++i) {
         const size_t g = static_cast<size_t>(j) * gw + i;
         const int k = ws.best_q[g];
-        const Hit h = k < 0                                  ? Hit{-1, bg}
-                      : plain[static_cast<size_t>(k)].id != -2 ? plain[static_cast<size_t>(k)]
-                                                               : shade(quads[static_cast<size_t>(k)], ws.best_a[g], ws.best_b[g]);
+        const Hit h = k < 0                                ? Hit{-1, bg}
+                      : plain[static_cast<size_t>(k)].has_value() ? *plain[static_cast<size_t>(k)]
+                                                                 : shade(quads[static_cast<size_t>(k)], ws.best_a[g], ws.best_b[g]);
         ids[static_cast<size_t>(i)] = h.id;
         colours[static_cast<size_t>(i)] = h.colour;
       }

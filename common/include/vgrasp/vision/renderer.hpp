@@ -109,8 +109,7 @@ struct ChessboardRender {
 /// workspace per thread; a render itself uses cv::parallel_for_).
 struct RenderWorkspace {
   CameraIntrinsics cam;              ///< camera the ray grid was built for
-  std::vector<Vec2> rays;            ///< (w+1)×(h+1) normalised rays at pixel corners
-  std::vector<float> ray_x, ray_y;   ///< the same rays, single precision, one array per coordinate (SIMD)
+  std::vector<float> ray_x, ray_y;   ///< (w+1)×(h+1) normalised rays at pixel corners, single precision, one array per coordinate (SIMD)
   std::vector<int> best_q;           ///< the nearest quad per corner ray (-1: background)
   std::vector<float> best_t;
   std::vector<float> best_a, best_b; ///< the nearest quad's (a, b) per corner ray
