@@ -9,6 +9,8 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "vgrasp/vision/marker_detector.hpp"
+
 namespace vgrasp::vision {
 
 namespace {
@@ -54,18 +56,12 @@ std::array<Vec2, 4> order_corners_clockwise_from_top_left(const std::array<Vec2,
   for (int i = 0; i < 4; ++i) ang[i] = std::atan2(pts[i].y() - c.y(), pts[i].x() - c.x());
   // Image v points down, so increasing atan2 angle is clockwise on screen.
   std::sort(idx.begin(), idx.end(), [&](int a, int b) { return ang[a] < ang[b]; });
-  // Start at the corner whose direction is closest to the top-left diagonal (-135°).
-  int start = 0;
-  double best = 1e9;
-  for (int k = 0; k < 4; ++k) {
-    double d = std::abs(std::remainder(ang[idx[k]] + 0.75 * M_PI, 2 * M_PI));
-    if (d < best) {
-      best = d;
-      start = k;
-    }
-  }
+  std::array<Vec2, 4> clockwise;
+  for (int k = 0; k < 4; ++k) clockwise[k] = pts[idx[k]];
+  // Start where the fast detector's labels start: the corner nearest the top-left diagonal.
+  const int start = first_label_index(clockwise);
   std::array<Vec2, 4> out;
-  for (int k = 0; k < 4; ++k) out[k] = pts[idx[(start + k) % 4]];
+  for (int k = 0; k < 4; ++k) out[k] = clockwise[(start + k) % 4];
   return out;
 }
 
