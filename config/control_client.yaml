@@ -15,6 +15,7 @@ search:                      # target lost / not yet seen: sweep the neck
   timeout_s: 30              # searching longer -> LOST
   survey: true               # at the first sighting sweep the tilt range and track the nearest marker seen (ours)
   survey_tilt_speed_deg_s: 40
+  survey_return_timeout_s: 3.0  # then back to the nearest sighting's neck angles, at most this long
 walking:
   mode: single_step          # single_step (thesis: step, stop, re-observe) | continuous (replan at step boundaries)
   generator: preview         # preview (Kajita 2003) | fourier (thesis Eqs. 3.3-3.6); for bridges that run it

@@ -357,13 +357,13 @@ void Behaviour::survey_tick(const RobotState& rs, double dt) {
     return;
   }
   // Leg 3: back to the neck angles of the nearest sighting until seen again (then TRACK),
-  // at most jump_reset_s.
+  // at most search.survey_return_timeout_s.
   robot_.command_neck(survey_best_q_neck_, Vec2::Zero());
   if (obs_count_ > 0 && t_ - last_obs_t_ <= cfg_.behaviour.freshness_s) {
     survey_leg_ = 4;
-  } else if (t_ - survey_since_ > cfg_.behaviour.jump_reset_s) {
+  } else if (t_ - survey_since_ > cfg_.search.survey_return_timeout_s) {
     log::warn("behaviour: the surveyed marker was not seen again within {:.1f} s; take the next sighting",
-              cfg_.behaviour.jump_reset_s);
+              cfg_.search.survey_return_timeout_s);
     X_WO_.reset();
     survey_leg_ = 4;
   }

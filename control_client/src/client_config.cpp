@@ -177,6 +177,7 @@ ClientConfig parse_client_config(const std::string& yaml_text, const std::string
       {"timeout_s", [&](N n, K k) { c.search.timeout_s = p.positive(n, k); }},
       {"survey", [&](N n, K k) { c.search.survey = p.boolean(n, k); }},
       {"survey_tilt_speed_deg_s", [&](N n, K k) { c.search.survey_tilt_speed_rad_s = control::deg2rad(p.positive(n, k)); }},
+      {"survey_return_timeout_s", [&](N n, K k) { c.search.survey_return_timeout_s = p.positive(n, k); }},
   };
   Readers walking{
       {"mode", [&](N n, K k) { c.walk.mode = p.choice(n, k, {"single_step", "continuous"}) == std::string("single_step") ? WalkMode::kSingleStep : WalkMode::kContinuous; }},

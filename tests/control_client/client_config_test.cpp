@@ -49,6 +49,7 @@ TEST(ClientConfig, ShippedFileLoadsAndMatchesTheDefaults) {
   EXPECT_EQ(c.walk.max_fine_steps, d.walk.max_fine_steps);
   EXPECT_EQ(c.search.survey, d.search.survey);
   EXPECT_DOUBLE_EQ(c.search.survey_tilt_speed_rad_s, d.search.survey_tilt_speed_rad_s);
+  EXPECT_DOUBLE_EQ(c.search.survey_return_timeout_s, d.search.survey_return_timeout_s);
   EXPECT_DOUBLE_EQ(c.safety.max_side_step_m, d.safety.max_side_step_m);
   EXPECT_DOUBLE_EQ(c.safety.max_object_speed_m_s, d.safety.max_object_speed_m_s);
   EXPECT_DOUBLE_EQ(c.safety.max_object_turn_rate_rad_s, d.safety.max_object_turn_rate_rad_s);

@@ -31,6 +31,7 @@ struct SearchConfig {
   /// does not win over the target just below or above the view.
   bool survey = true;
   double survey_tilt_speed_rad_s = control::deg2rad(40.0);
+  double survey_return_timeout_s = 3.0;  ///< turning back to the nearest sighting: give up after this
 };
 
 struct WalkConfig {
