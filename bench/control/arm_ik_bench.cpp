@@ -4,6 +4,10 @@
 // configurations, every solver started from the same seed (q = 0).
 // Success = FK of the answer within 1e-5 m and 1e-4 rad of the target; "in limits" also
 // requires every joint inside its limits. Prints solve rates and median / p95 time.
+// Then KDL as its users run it for a robot with joint limits (as TRAC-IK does): restarts
+// from random in-limit configurations until an in-limit solution or a time budget (1 ms,
+// 5 ms), on the first 2000 targets; and 1000 unreachable targets (a reachable pose moved
+// 1 m further out), where a solver must say "no": its rate of (wrong) answers and its time.
 // Usage: arm_ik_bench [n_targets=10000]
 
 #include <algorithm>
@@ -140,5 +144,123 @@ int main(int argc, char** argv) {
   print(ours);
   print(s_nr);
   print(s_lma);
+
+  // KDL with random restarts until a time budget. As TRAC-IK does, the budget is checked
+  // during an attempt, not only between attempts: an attempt runs in chunks of a few
+  // iterations, each continuing from the previous chunk's iterate, with the clock read
+  // between chunks (NR_JL 6 x 5 = 30 iterations per attempt). LMA keeps its damping between
+  // iterations, which a chunk would reset, so it runs its 100 iterations as one (an attempt
+  // takes a few hundred microseconds here).
+  constexpr int kNrChunk = 5, kNrChunks = 6, kLmaChunk = 100, kLmaChunks = 1;
+  KDL::ChainIkSolverPos_NR_JL nr_jl_short(chain, qmin, qmax, fk, ikv, kNrChunk, 1e-6);
+  KDL::ChainIkSolverPos_LMA lma_short(chain, 1e-6, kLmaChunk);
+  const int n_restart = std::min(n, 2000);
+  std::mt19937 restart_rng(7);
+  auto random_q = [&](KDL::JntArray& q) {
+    for (int j = 0; j < 6; ++j) {
+      std::uniform_real_distribution<double> u(arm.joints[static_cast<std::size_t>(j)].min_rad,
+                                               arm.joints[static_cast<std::size_t>(j)].max_rad);
+      q(static_cast<unsigned>(j)) = u(restart_rng);
+    }
+  };
+  // One target: restarts (the first from q = 0) until an in-limit answer within tolerance or
+  // the budget is spent. Returns whether it solved; `us` the time taken; `answered` whether
+  // any in-limit answer was returned (for unreachable targets every answer is wrong).
+  auto kdl_restarts = [&](int which, const Pose& target, double budget_us, double& us, int& attempts) {
+    const KDL::Frame Ft = to_kdl(target);
+    KDL::JntArray q0(6), q(6);
+    attempts = 0;
+    const auto t0 = std::chrono::steady_clock::now();
+    bool solved = false;
+    auto spent = [&] { return std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count(); };
+    for (;;) {
+      if (attempts > 0) random_q(q0);
+      ++attempts;
+      int rc = -1;
+      for (int chunk = 0; chunk < (which == 0 ? kNrChunks : kLmaChunks); ++chunk) {
+        rc = which == 0 ? nr_jl_short.CartToJnt(q0, Ft, q) : lma_short.CartToJnt(q0, Ft, q);
+        if (rc >= 0 || spent() >= budget_us) break;
+        q0 = q;  // continue from this chunk's iterate
+      }
+      if (rc >= 0) {
+        Vec6d qv;
+        for (int j = 0; j < 6; ++j) qv[j] = wrap_angle(q(static_cast<unsigned>(j)));
+        const Pose X = forward_kinematics(arm, qv);
+        if ((X.translation() - target.translation()).norm() <= 1e-5 && rotation_angle_between(X, target) <= 1e-4 &&
+            within_limits(arm, qv, -1e-9)) {
+          solved = true;
+          break;
+        }
+      }
+      if (spent() >= budget_us) break;
+    }
+    us = spent();
+    return solved;
+  };
+  std::printf("KDL with random restarts until an in-limit solution or the budget, checked every few iterations (first %d targets; NR_JL 30, LMA 100 iterations per attempt):\n",
+              n_restart);
+  for (const double budget_us : {1000.0, 5000.0}) {
+    for (int which = 0; which < 2; ++which) {
+      Stats s{which == 0 ? "KDL NR_JL + restarts" : "KDL LMA + restarts"};
+      long total_attempts = 0;
+      for (int i = 0; i < n_restart; ++i) {
+        double us = 0;
+        int attempts = 0;
+        const bool ok = kdl_restarts(which, targets[static_cast<std::size_t>(i)], budget_us, us, attempts);
+        s.reached += ok;
+        s.in_limits += ok;
+        ++s.n;
+        s.us.push_back(us);
+        total_attempts += attempts;
+      }
+      std::printf("  budget %4.0f ms: ", budget_us / 1000);
+      print(s);
+      std::printf("                   mean attempts %.1f\n", static_cast<double>(total_attempts) / n_restart);
+    }
+  }
+
+  // Unreachable targets: a reachable pose moved 1 m further from the shoulder.
+  const int n_far = std::min(n, 1000);
+  const Vec3 shoulder = arm.X_B0.translation();
+  std::vector<Pose> far_targets;
+  for (int i = 0; i < n_far; ++i) {
+    Pose X = targets[static_cast<std::size_t>(i)];
+    Vec3 out = X.translation() - shoulder;
+    if (out.norm() < 1e-6) out = Vec3::UnitX();
+    X.translation() += out.normalized() * 1.0;
+    far_targets.push_back(X);
+  }
+  std::printf("unreachable targets (%d: reachable poses moved 1 m further out); a solver must answer no:\n", n_far);
+  {
+    Stats s{"vgrasp analytic (solve_arm_ik)"};
+    int answered = 0;
+    for (const Pose& target : far_targets) {
+      const auto t0 = std::chrono::steady_clock::now();
+      const IkResult r = solve_arm_ik(arm, target, Vec6d::Zero());
+      const auto t1 = std::chrono::steady_clock::now();
+      s.us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count());
+      answered += r.status == IkStatus::kSolved;
+      ++s.n;
+    }
+    std::sort(s.us.begin(), s.us.end());
+    std::printf("  %-34s answered (wrongly) %5.1f %%  median %8.2f us  p95 %8.2f us\n", s.name, 100.0 * answered / s.n,
+                s.us[s.us.size() / 2], s.us[s.us.size() * 95 / 100]);
+  }
+  for (const double budget_us : {1000.0, 5000.0}) {
+    for (int which = 0; which < 2; ++which) {
+      Stats s{which == 0 ? "KDL NR_JL + restarts" : "KDL LMA + restarts"};
+      int answered = 0;
+      for (int i = 0; i < std::min(n_far, 300); ++i) {  // each costs the whole budget
+        double us = 0;
+        int attempts = 0;
+        answered += kdl_restarts(which, far_targets[static_cast<std::size_t>(i)], budget_us, us, attempts);
+        s.us.push_back(us);
+        ++s.n;
+      }
+      std::sort(s.us.begin(), s.us.end());
+      std::printf("  budget %4.0f ms: %-22s answered (wrongly) %5.1f %%  median %8.2f us  p95 %8.2f us (%d targets)\n",
+                  budget_us / 1000, s.name, 100.0 * answered / s.n, s.us[s.us.size() / 2], s.us[s.us.size() * 95 / 100], s.n);
+    }
+  }
   return 0;
 }
