@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <cstdlib>
 #include <functional>
 #include <map>
@@ -52,6 +53,8 @@ struct Result {
   std::string name;
   std::vector<double> t_us;
   int frames = 0, found = 0, wrong = 0;
+  int label_errors = 0;    // corners right but labelled otherwise than the ground truth says (counted in wrong)
+  std::vector<int> shifts;  // coded tags: the label shift of each detection, checked against the modal one
   std::vector<double> corner, tpct, rdeg;
   double bias_x = 0, bias_y = 0;  // mean signed corner offset (detected − GT), px
   int bias_n = 0;
@@ -69,10 +72,15 @@ double mean(const std::vector<double>& v) {
   return v.empty() ? 0 : s / v.size();
 }
 
-// Scores detected corners (any order/start) and pose against the ground truth: corners are
-// matched by the best cyclic shift (either orientation), the pose is computed from them.
+// Scores detected corners and pose against the ground truth. Labels are scored too: for our
+// detector and the thesis pipeline (a plain square, 4-fold symmetric) the correct labels are
+// those the documented rule gives on the exact corners (`first_label_index`) — of this frame
+// without tracking, of the run's first frame with it — passed as `expected_shift`; corners in
+// the right places with other labels are a label error, counted as wrong. For coded tags
+// (`own_pose` null, `expected_shift` -1) the label shift of each detection is recorded and
+// checked against the modal one after the run (a tag's code fixes its labels).
 void score_corners(const CameraIntrinsics& cam, const RenderResult& gt, std::array<Vec2, 4> c, const Pose* own_pose,
-                   Result& r) {
+                   Result& r, int expected_shift = -1) {
   // Orientation: make clockwise.
   double area = 0;
   for (int k = 0; k < 4; ++k) area += c[k].x() * c[(k + 1) % 4].y() - c[(k + 1) % 4].x() * c[k].y();
@@ -95,13 +103,18 @@ void score_corners(const CameraIntrinsics& cam, const RenderResult& gt, std::arr
   Pose X_gt = gt.X_CO;
   if (own_pose) {
     X = *own_pose;
-    // Our labels: relabel ground truth the same way (our corner 0 = GT corner s).
+    // Which ground-truth corner each of our labels sits on (our corner k = GT corner k + s).
     int s_own = 0;
     double bo = 1e300;
     for (int s = 0; s < 4; ++s) {
       double e = 0;
       for (int k = 0; k < 4; ++k) e += (c[k] - gt.corners_px[(k + s) % 4]).squaredNorm();
       if (e < bo) bo = e, s_own = s;
+    }
+    if (expected_shift >= 0 && s_own != expected_shift && ce <= 2) {
+      ++r.label_errors;
+      ++r.wrong;
+      return;
     }
     X_gt.linear() = gt.X_CO.linear() * Eigen::AngleAxisd(-s_own * M_PI / 2, Vec3::UnitZ()).toRotationMatrix();
   } else {
@@ -110,6 +123,7 @@ void score_corners(const CameraIntrinsics& cam, const RenderResult& gt, std::arr
     std::vector<cv::Point2d> img;
     for (int k = 0; k < 4; ++k) obj.emplace_back(O[k].x(), O[k].y(), O[k].z()), img.emplace_back(m[k].x(), m[k].y());
     cv::Mat rvec, tvec;
+    if (ce <= 2) r.shifts.push_back(best);
     cv::solvePnP(obj, img, cam.K_cv(), cam.distortion_cv(), rvec, tvec, false, cv::SOLVEPNP_IPPE_SQUARE);
     X = pose_from_rvec_tvec(Vec3(rvec.at<double>(0), rvec.at<double>(1), rvec.at<double>(2)),
                             Vec3(tvec.at<double>(0), tvec.at<double>(1), tvec.at<double>(2)));
@@ -165,10 +179,12 @@ int main(int argc, char** argv) {
   apriltag_detector_add_family(td1, fam);
   td1->nthreads = 1;
   td1->quad_decimate = 1;
+  td1->refine_edges = true;  // AprilTag's own default, stated: edges refined on the full-resolution image
   apriltag_detector_t* td2 = apriltag_detector_create();
   apriltag_detector_add_family(td2, fam);
   td2->nthreads = 1;
   td2->quad_decimate = 2;
+  td2->refine_edges = true;
 #endif
 #ifdef VGRASP_HAVE_ARUCO
   const cv::Ptr<cv::aruco::Dictionary> dict = cv::aruco::getPredefinedDictionary(cv::aruco::DICT_4X4_50);
@@ -253,7 +269,12 @@ int main(int argc, char** argv) {
       if (!(tracking && i % per_run == 0)) {
         ++res.found;
         for (const auto& [n, us] : best_stages) res.stages[n].push_back(us);
-        score_corners(cam, frames[i].red, d.corners_px, &d.X_CO, res);
+        const std::size_t first = i - i % static_cast<std::size_t>(per_run);
+        const int expected = first_label_index(frames[tracking ? first : i].red.corners_px);
+        const int label_errors_before = res.label_errors;
+        score_corners(cam, frames[i].red, d.corners_px, &d.X_CO, res, expected);
+        if (res.label_errors > label_errors_before)
+          std::printf("  %s: label error in frame %zu of run %zu\n", res.name.c_str(), i % per_run, i / per_run);
       }
     }
     results.push_back(res);
@@ -268,7 +289,7 @@ int main(int argc, char** argv) {
       ++res.frames;
       if (!d.found) continue;
       ++res.found;
-      score_corners(cam, f.red, d.corners_px, &d.X_CO, res);
+      score_corners(cam, f.red, d.corners_px, &d.X_CO, res, first_label_index(f.red.corners_px));
     }
     results.push_back(res);
   }
@@ -308,9 +329,12 @@ int main(int argc, char** argv) {
   }
 #endif
 #ifdef VGRASP_HAVE_ARUCO
-  if (!ours_only) {
+  // aruco with sub-pixel corners, and with its AprilTag-style edge refinement (its most
+  // accurate setting in OpenCV 4.6).
+  for (int refine = 0; refine < 2 && !ours_only; ++refine) {
     Result res;
-    res.name = "OpenCV aruco 4x4 subpix";
+    res.name = refine == 0 ? "OpenCV aruco 4x4 subpix" : "OpenCV aruco 4x4 apriltag-refine";
+    aparams->cornerRefinementMethod = refine == 0 ? cv::aruco::CORNER_REFINE_SUBPIX : cv::aruco::CORNER_REFINE_APRILTAG;
     for (const auto& f : frames) {
       std::vector<int> ids;
       std::vector<std::vector<cv::Point2f>> corners;
@@ -321,7 +345,10 @@ int main(int argc, char** argv) {
       for (size_t i = 0; i < ids.size(); ++i)
         if (ids[i] == 0) {
           found = true;
-          for (int k = 0; k < 4; ++k) c[k] = Vec2(corners[i][k].x, corners[i][k].y);
+          // The AprilTag refinement returns AprilTag's convention (pixel centres at +0.5:
+          // measured offset +0.48/+0.46 px against ground truth), like AprilTag itself.
+          const double off = refine == 1 ? 0.5 : 0.0;
+          for (int k = 0; k < 4; ++k) c[k] = Vec2(corners[i][k].x - off, corners[i][k].y - off);
         }
       if (!found) continue;
       ++res.found;
@@ -330,10 +357,12 @@ int main(int argc, char** argv) {
     results.push_back(res);
   }
 #endif
-  // Reference floor: one read pass over the BGR frame, and cvtColor BGR→HSV.
+  // Reference floor: what one pass over the BGR frame costs — a copy (std::memcpy), a
+  // vectorised read (cv::sum), and a plain scalar byte loop — and cvtColor BGR→HSV.
   volatile std::uint64_t sink = 0;
-  std::vector<double> t_pass, t_hsv;
-  cv::Mat hsv;
+  volatile double sink_d = 0;
+  std::vector<double> t_pass, t_hsv, t_copy, t_sum;
+  cv::Mat hsv, copy(frames[0].red.image.size(), frames[0].red.image.type());
   for (int i = 0; i < 50; ++i) {
     const cv::Mat& im = frames[i % frames.size()].red.image;
     t_pass.push_back(time_us(
@@ -347,18 +376,29 @@ int main(int argc, char** argv) {
         },
         reps));
     t_hsv.push_back(time_us([&] { cv::cvtColor(im, hsv, cv::COLOR_BGR2HSV); }, reps));
+    t_copy.push_back(time_us([&] { std::memcpy(copy.data, im.data, im.total() * im.elemSize()); }, reps));
+    t_sum.push_back(time_us([&] { sink_d = sink_d + cv::sum(im)[0]; }, reps));
   }
 
-  std::printf("\n%-30s %9s %9s %8s %7s %7s %10s %10s %10s %9s\n", "method", "median_us", "p99_us", "detect%", "wrong",
-              "ratio", "corner_px", "trans_%", "rot_deg", "p95corner");
+  for (auto& r : results) {  // coded tags: a detection whose labels differ from the modal shift is wrong
+    if (r.shifts.empty()) continue;
+    int count[4] = {0, 0, 0, 0};
+    for (int sh : r.shifts) ++count[sh];
+    const int mode = static_cast<int>(std::max_element(count, count + 4) - count);
+    r.label_errors = static_cast<int>(r.shifts.size()) - count[mode];
+    r.wrong += r.label_errors;
+  }
+  std::printf("\n%-32s %9s %9s %8s %7s %7s %7s %10s %10s %10s %9s\n", "method", "median_us", "p99_us", "detect%", "wrong",
+              "labels", "ratio", "corner_px", "trans_%", "rot_deg", "p95corner");
   const double ours_full = pct(results[0].t_us, 0.5);
   for (const auto& r : results) {
     const double med = pct(r.t_us, 0.5);
-    std::printf("%-30s %9.1f %9.1f %8.1f %7d %7.1f %10.3f %10.3f %10.3f %9.3f\n", r.name.c_str(), med, pct(r.t_us, 0.99),
-                100.0 * r.found / std::max(1, r.frames), r.wrong, med / ours_full, mean(r.corner), mean(r.tpct),
+    std::printf("%-32s %9.1f %9.1f %8.1f %7d %7d %7.1f %10.3f %10.3f %10.3f %9.3f\n", r.name.c_str(), med, pct(r.t_us, 0.99),
+                100.0 * r.found / std::max(1, r.frames), r.wrong, r.label_errors, med / ours_full, mean(r.corner), mean(r.tpct),
                 mean(r.rdeg), pct(r.corner, 0.95));
   }
-  std::printf("(ratio = median time / ours full-frame median; accuracy over detected, non-wrong frames)\n");
+  std::printf("(ratio = median time / ours full-frame median; wrong includes the label errors (labels); accuracy over detected, "
+              "non-wrong frames)\n");
   for (const auto& r : results)
     std::printf("mean signed corner offset %-30s dx %+.3f dy %+.3f px\n", r.name.c_str(), r.bias_x / std::max(1, r.bias_n),
                 r.bias_y / std::max(1, r.bias_n));
@@ -368,8 +408,9 @@ int main(int argc, char** argv) {
       std::printf(" %s %.0f/%.0f", n, pct(results[k].stages[n], 0.5), pct(results[k].stages[n], 0.99));
     std::printf("\n");
   }
-  std::printf("reference floor: one read pass over a 640x480x3 frame %.1f us, cv::cvtColor BGR2HSV %.1f us (medians)\n",
-              pct(t_pass, 0.5), pct(t_hsv, 0.5));
+  std::printf("reference floor, one pass over a 640x480x3 frame (medians): memcpy %.1f us, cv::sum %.1f us, scalar byte loop %.1f us; "
+              "cv::cvtColor BGR2HSV %.1f us\n",
+              pct(t_copy, 0.5), pct(t_sum, 0.5), pct(t_pass, 0.5), pct(t_hsv, 0.5));
 #ifdef VGRASP_HAVE_APRILTAG
   apriltag_detector_destroy(td1);
   apriltag_detector_destroy(td2);
