@@ -55,7 +55,7 @@ if(NOT VGRASP_COMMON_ONLY)
     LABELS integration TIMEOUT 120)
   target_compile_definitions(detect_tool_test PRIVATE VGRASP_DETECT_BIN="$<TARGET_FILE:detect>")
   add_dependencies(detect_tool_test detect)
-  # The README's detect example on the shipped photos: nine frames, some FOUND.
+  # The detect example (README, docs/perception.md) on the shipped photos: nine frames, some FOUND.
   add_test(NAME detect_shipped_example
     COMMAND detect --calib ${PROJECT_SOURCE_DIR}/examples/markers/camera.yaml
             --picks ${PROJECT_SOURCE_DIR}/examples/markers/picks.csv -o ${PROJECT_BINARY_DIR}/detect_example.jsonl

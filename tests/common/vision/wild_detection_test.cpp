@@ -85,7 +85,7 @@ MarkerScene plain_scene(double yaw_rad, const Vec3& t_m) {
 TEST(WildDetection, VisibleMarkersNeverGetAWrongPose) {
   const Tally t = run(WildKind::kVisible, false);
   EXPECT_EQ(t.wrong, 0);
-  // Measured on these seeds: see the README's perception table; the floors sit a few
+  // Measured on these seeds: see docs/perception.md; the floors sit a few
   // views below so that a regression of a few percent trips them.
   EXPECT_GE(t.found, kViews * 60 / 100);
   EXPECT_GE(t.found + t.ambiguous, kViews * 75 / 100);

@@ -18,7 +18,7 @@
 // The table spans x_O in [-0.7, 0.7], z_O in [-0.9, 0] and its top is the box's bottom face
 // (the renderer's environment); the floor is table_height_m below it.
 //
-// Judge (documented in the README): the grasp succeeds when the gripper closes on the box
+// Judge (documented in docs/simulator.md): the grasp succeeds when the gripper closes on the box
 // (fingers across the box's width, |y_G . x_O| >= cos 25 deg, gripper point within
 // grasp_tol_m of the box centre) and then lifts it at least lift_min_m, without the arm
 // (links sampled every 1 cm, radius arm_radius_m; the fingers, the last finger_length_m

@@ -1,7 +1,7 @@
 #pragma once
 // The paper's experiments (§4) reproduced on rendered data through the same
 // pipeline `model run` uses (operator scripts → build_scene), for
-// `model paper` and the README's table. Fixed seeds; each figure next to
+// `model paper` and the table in docs/stereo.md. Fixed seeds; each figure next to
 // the paper's.
 //  * §4.1 calibration: the 99 plate points (9 per plate × 11 positions,
 //    10 mm apart) with pixel noise σ, both cameras calibrated from them
