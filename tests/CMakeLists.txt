@@ -29,6 +29,9 @@ if(NOT VGRASP_COMMON_ONLY AND EXISTS /usr/bin/python3)
   add_test(NAME inspect_record_signals
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/record_signal_test.py ${PROJECT_BINARY_DIR})
   set_tests_properties(inspect_record_signals PROPERTIES LABELS integration TIMEOUT 60)
+  # The plotting scripts (matplotlib): the figures they draw and their errors on bad data.
+  add_test(NAME plot_scripts COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/plot_scripts_test.py ${PROJECT_SOURCE_DIR})
+  set_tests_properties(plot_scripts PROPERTIES LABELS integration TIMEOUT 120)
   # TLS through the command lines: make-certs, vision_server, inspect, control_client.
   add_test(NAME tls_processes COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tools/tls_processes_test.sh ${PROJECT_BINARY_DIR})
   set_tests_properties(tls_processes PROPERTIES LABELS integration TIMEOUT 120 RUN_SERIAL TRUE)

@@ -4,4 +4,4 @@
 # lives beside them rather than inside sim/.
 vgrasp_add_library(NAME sim_trials_lib SOURCES src/trial.cpp PUBLIC_DEPS vgrasp::sim_world vgrasp::control_client_lib)
 vgrasp_add_executable(NAME sim_trials SOURCES src/main.cpp
-  DEPS vgrasp::sim_trials_lib CLI11::CLI11 nlohmann_json::nlohmann_json opencv_imgcodecs opencv_imgproc)
+  DEPS vgrasp::sim_trials_lib CLI11::CLI11 nlohmann_json::nlohmann_json)

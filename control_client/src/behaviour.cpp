@@ -291,6 +291,7 @@ void Behaviour::gaze_tick(const RobotState& rs, double dt) {
   trace_.gaze_t_s.push_back(t_);
   trace_.image_error.push_back(m.s);
   trace_.qd_neck.push_back(cmd.q_dot);
+  trace_.gaze_searching.push_back(false);
   if (log_ && t_ - last_neck_log_t_ >= 0.1) {
     last_neck_log_t_ = t_;
     json j = base("command");
@@ -320,7 +321,8 @@ void Behaviour::search_tick(const RobotState& rs, double dt) {
   robot_.command_neck(q, Vec2(v, tilt_rate));
   trace_.gaze_t_s.push_back(t_);
   trace_.image_error.push_back(Vec2::Zero());
-  trace_.qd_neck.push_back(Vec2(v, 0.0));
+  trace_.qd_neck.push_back(Vec2(v, tilt_rate));
+  trace_.gaze_searching.push_back(true);
   if (log_ && t_ - last_neck_log_t_ >= 0.1) {
     last_neck_log_t_ = t_;
     json j = base("command");

@@ -26,7 +26,7 @@
 #include "vgrasp/control_client/behaviour.hpp"
 #include "vgrasp/control_client/client_config.hpp"
 #include "vgrasp/control_client/robot_interface.hpp"
-#include "vgrasp/control_client/run_plots.hpp"
+#include "vgrasp/control_client/plot_data.hpp"
 #include "vgrasp/control_client/sim_robot.hpp"
 #include "vgrasp/control_client/vision_link.hpp"
 #include "vgrasp/io/robot_description_yaml.hpp"
@@ -74,7 +74,9 @@ int main(int argc, char** argv) {
   app.add_flag("--status-line", status_line, "print a live status line (state, time, steps, distance)");
   app.add_option("--robot-description", description_file, "robot description YAML (default: built-in SURALP)");
   app.add_option("--run-log", run_log_file, "write every state change, decision and command as JSON lines here");
-  app.add_option("--plots", plots_dir, "at the end write walking.png, gaze.png, pelvis_path.png into this folder");
+  app.add_option("--plots", plots_dir,
+                 "at the end write plot_data.json into this folder; scripts/plot-run FOLDER draws walking.png, gaze.png, "
+                 "pelvis_path.png from it");
   CLI11_PARSE(app, argc, argv);
 
   try {
@@ -359,9 +361,9 @@ int main(int argc, char** argv) {
     if (sim) sim->start();
     io.run();
     if (!plots_dir.empty())
-      for (const auto& f : control_client::write_run_plots(plots_dir, behaviour.trace(), config, description,
-                                                           behaviour.X_WO_estimate()))
-        log::info("plot written: {}", f);
+      log::info("plot data written: {} (draw it with scripts/plot-run {})",
+                control_client::write_plot_data(plots_dir, behaviour.trace(), config, description, behaviour.X_WO_estimate()),
+                plots_dir);
     if (sim) return sim->outcome() && sim->outcome()->kind() == v1::OUTCOME_GRASPED ? 0 : 4;
     return link.stats().observations > 0 ? 0 : 3;
   } catch (const std::exception& e) {

@@ -12,9 +12,10 @@
 #include <nlohmann/json.hpp>
 
 #include "vgrasp/control/kinematics.hpp"
-#include "vgrasp/control_client/run_plots.hpp"
+#include "vgrasp/control_client/plot_data.hpp"
 
 #include <filesystem>
+#include <fstream>
 #include <opencv2/imgcodecs.hpp>
 
 namespace vgrasp::control_client {
@@ -317,18 +318,52 @@ TEST(Behaviour, GazeFeedForwardReducesTheImageErrorWhileWalking) {
   EXPECT_LT(with_ff, without);
 }
 
-TEST(RunPlots, WritesWalkingGazeAndPathPngs) {
+TEST(PlotData, HoldsTheWalkingReferencesTheGazeWithItsSearchGapsAndThePelvisPath) {
   Sim sim;
   sim.start(box_at(1.2, 20.0, kTableZ), deg2rad(20.0));
-  sim.run(300.0);
+  sim.run(300.0, [&](double t) { sim.vision.blind = t < 3.0; });  // nothing seen for the first 3 s: it searches
   ASSERT_EQ(sim.behaviour->state(), BehaviourState::kDone);
-  const std::string dir = (std::filesystem::temp_directory_path() / "vgrasp_run_plots_test").string();
-  const auto files = write_run_plots(dir, sim.behaviour->trace(), sim.cfg, sim.desc, sim.behaviour->X_WO_estimate());
-  ASSERT_EQ(files.size(), 3u);
-  for (const auto& f : files) {
-    const cv::Mat img = cv::imread(f);
-    EXPECT_FALSE(img.empty()) << f;
+  const auto X_WO = sim.behaviour->X_WO_estimate();
+  ASSERT_TRUE(X_WO.has_value());
+  const std::string dir = (std::filesystem::temp_directory_path() / "vgrasp_plot_data_test").string();
+  const std::string file = write_plot_data(dir, sim.behaviour->trace(), sim.cfg, sim.desc, X_WO);
+  std::ifstream in(file);
+  const nlohmann::json j = nlohmann::json::parse(in);
+  EXPECT_EQ(j.at("format"), "vgrasp.plot_data/1");
+
+  // Walking: the ZMP of the generator's CoM follows the ZMP reference (preview control).
+  const auto& w = j.at("walking");
+  const std::size_t n = w.at("t_s").size();
+  ASSERT_GT(n, 100u);
+  double sq = 0;
+  for (const char* k : {"com_x_m", "com_y_m", "zmp_ref_x_m", "zmp_ref_y_m", "zmp_of_com_x_m", "zmp_of_com_y_m"})
+    ASSERT_EQ(w.at(k).size(), n) << k;
+  for (std::size_t i = 0; i < n; ++i)
+    sq += std::pow(w["zmp_of_com_y_m"][i].get<double>() - w["zmp_ref_y_m"][i].get<double>(), 2);
+  EXPECT_LT(std::sqrt(sq / n), 0.005);
+  EXPECT_EQ(w.at("swings").get<int>(), std::max(2, 2 * static_cast<int>(sim.behaviour->trace().steps.size())));
+
+  // Gaze: an error where it servoed, none where it searched, and both kinds present.
+  const auto& g = j.at("gaze");
+  const std::size_t m = g.at("t_s").size();
+  ASSERT_GT(m, 10u);
+  int searching = 0, servoing = 0;
+  for (std::size_t i = 0; i < m; ++i) {
+    const bool s = g["searching"][i].get<bool>();
+    EXPECT_EQ(g["error_x"][i].is_null(), s) << i;
+    s ? ++searching : ++servoing;
   }
+  EXPECT_GT(searching, 0);
+  EXPECT_GT(servoing, 0);
+
+  // Pelvis: the path starts at the origin and ends within the arm's reach of the object,
+  // which the run began 1.2 m away from.
+  const auto& p = j.at("pelvis");
+  EXPECT_NEAR(p["x_m"][0].get<double>(), 0.0, 1e-6);
+  EXPECT_NEAR(p["y_m"][0].get<double>(), 0.0, 1e-6);
+  const double dx = j["object_estimate_m"][0].get<double>() - p["x_m"].back().get<double>();
+  const double dy = j["object_estimate_m"][1].get<double>() - p["y_m"].back().get<double>();
+  EXPECT_LT(std::hypot(dx, dy), 0.6);
 }
 
 TEST(BehaviourProbe, DISABLED_PrintArmWorkspace) {

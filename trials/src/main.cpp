@@ -2,8 +2,8 @@
 // box yaw +-30 deg, lighting and noise varied), each run in the fast deterministic mode
 // (trial.hpp) with the camera, and once more with perfect perception to decide whether the
 // placement is feasible at all (the oracle grasps it). Prints a progress bar, writes one
-// JSON line per run (trials.jsonl), a summary (summary.txt, summary.json) and a map of the
-// outcomes over the placements (map.png) into --out.
+// JSON line per run (trials.jsonl) and a summary (summary.txt, summary.json) into --out;
+// scripts/plot-trials draws the map of the outcomes over the placements from trials.jsonl.
 #include <algorithm>
 #include <atomic>
 #include <filesystem>
@@ -19,8 +19,6 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include "vgrasp/control/kinematics.hpp"
 #include "vgrasp/io/log.hpp"
@@ -47,61 +45,6 @@ double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   const std::size_t n = v.size();
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
-cv::Scalar colour_of(sim::OutcomeKind k) {
-  switch (k) {
-    case sim::OutcomeKind::kGrasped: return {60, 170, 40};
-    case sim::OutcomeKind::kUnreachable: return {200, 130, 40};
-    case sim::OutcomeKind::kLostTarget: return {180, 60, 160};
-    case sim::OutcomeKind::kCollision: return {30, 30, 220};
-    case sim::OutcomeKind::kTimeout: return {0, 140, 240};
-    default: return {40, 40, 40};
-  }
-}
-
-void draw_map(const std::string& path, const std::vector<Done>& done, const std::vector<control_client::WalkMode>& modes) {
-  const int panel = 520, margin = 40;
-  cv::Mat img(panel + 2 * margin + 60, static_cast<int>(modes.size()) * (panel + margin) + margin, CV_8UC3,
-              cv::Scalar(255, 255, 255));
-  // World x (forward) up the image, y (left) to the left; 0..2.7 m forward, +-1.8 m sideways.
-  const double scale = panel / 2.8;
-  for (std::size_t m = 0; m < modes.size(); ++m) {
-    const int ox = margin + static_cast<int>(m) * (panel + margin) + panel / 2, oy = margin + panel - 10;
-    auto px = [&](double x, double y) { return cv::Point(ox - static_cast<int>(y * scale), oy - static_cast<int>(x * scale)); };
-    cv::rectangle(img, {ox - panel / 2, margin}, {ox + panel / 2, margin + panel}, {200, 200, 200});
-    for (double r = 0.5; r <= 2.51; r += 0.5) {  // range arcs over the +-50 deg sector (forward is up)
-      const int rp = static_cast<int>(r * scale);
-      cv::ellipse(img, px(0, 0), {rp, rp}, 0, -140, -40, {225, 225, 225}, 1, cv::LINE_AA);
-      cv::putText(img, fmt::format("{:.1f} m", r), px(r, 0) + cv::Point(3, -3), cv::FONT_HERSHEY_SIMPLEX, 0.35,
-                  {160, 160, 160}, 1, cv::LINE_AA);
-    }
-    for (double b : {-40.0, 40.0}) {
-      const double a = control::deg2rad(b);
-      cv::line(img, px(0, 0), px(2.6 * std::cos(a), 2.6 * std::sin(a)), {225, 225, 225}, 1, cv::LINE_AA);
-    }
-    cv::circle(img, px(0, 0), 6, {0, 0, 0}, cv::FILLED);
-    cv::putText(img, std::string(control_client::to_string(modes[m])) + " walking", {ox - panel / 2 + 5, margin - 10},
-                cv::FONT_HERSHEY_SIMPLEX, 0.55, {0, 0, 0}, 1, cv::LINE_AA);
-    for (const auto& d : done) {
-      if (d.job.mode != modes[m]) continue;
-      const auto& pl = d.job.world.placement;
-      const cv::Point p = px(pl.distance_m * std::cos(pl.bearing_rad), pl.distance_m * std::sin(pl.bearing_rad));
-      const bool feasible = d.oracle.outcome.success();
-      cv::circle(img, p, 5, colour_of(d.camera.outcome.kind), feasible ? cv::FILLED : 2, cv::LINE_AA);
-    }
-  }
-  int x = margin;
-  const int y = margin + panel + 40;
-  for (auto k : {sim::OutcomeKind::kGrasped, sim::OutcomeKind::kUnreachable, sim::OutcomeKind::kLostTarget,
-                 sim::OutcomeKind::kCollision, sim::OutcomeKind::kTimeout, sim::OutcomeKind::kFailed}) {
-    cv::circle(img, {x + 5, y - 5}, 5, colour_of(k), cv::FILLED, cv::LINE_AA);
-    cv::putText(img, sim::to_string(k), {x + 15, y}, cv::FONT_HERSHEY_SIMPLEX, 0.45, {0, 0, 0}, 1, cv::LINE_AA);
-    x += 130;
-  }
-  cv::putText(img, "filled: feasible (perfect-perception run grasps); ring: infeasible; robot at the black dot, x forward up",
-              {margin, y + 25}, cv::FONT_HERSHEY_SIMPLEX, 0.42, {0, 0, 0}, 1, cv::LINE_AA);
-  if (!cv::imwrite(path, img)) throw std::runtime_error("cannot write " + path);
 }
 
 }  // namespace
@@ -275,8 +218,8 @@ int main(int argc, char** argv) {
     std::cout << summary.str();
     std::ofstream(std::filesystem::path(out) / "summary.txt") << summary.str();
     std::ofstream(std::filesystem::path(out) / "summary.json") << js.dump(2) << "\n";
-    draw_map((std::filesystem::path(out) / "map.png").string(), done, modes);
-    std::cout << "\nwritten: " << out << "/trials.jsonl, summary.txt, summary.json, map.png\n";
+    std::cout << "\nwritten: " << out << "/trials.jsonl, summary.txt, summary.json (scripts/plot-trials " << out
+              << " draws map.png)\n";
     return 0;
   } catch (const std::exception& e) {
     std::cerr << "sim_trials: error: " << e.what() << "\n";

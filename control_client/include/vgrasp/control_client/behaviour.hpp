@@ -74,6 +74,7 @@ struct BehaviourTrace {
   std::vector<double> gaze_t_s;     ///< ticks with a gaze or search command
   std::vector<Vec2> image_error;    ///< predicted s (normalised) used by the gaze (0 while searching)
   std::vector<Vec2> qd_neck;        ///< commanded neck velocity
+  std::vector<bool> gaze_searching; ///< the tick searched (no marker to servo on) rather than servoed
   std::vector<StepCommand> steps;   ///< every step commanded (first of each command)
 };
 

@@ -1,0 +1,128 @@
+#!/usr/bin/python3
+"""scripts/plot-run and scripts/plot-trials: the PNGs they draw, and their errors on bad data.
+
+Usage: plot_scripts_test.py REPO_ROOT. The plot data and trial lines are written here in
+the formats control_client --plots and sim_trials write (vgrasp.plot_data/1, trials.jsonl);
+the C++ side of the format is tested in behaviour_test (PlotData.*).
+"""
+import json
+import math
+import os
+import struct
+import subprocess
+import sys
+import tempfile
+import unittest
+
+ROOT = sys.argv.pop(1) if len(sys.argv) > 1 else os.path.join(os.path.dirname(__file__), "..", "..")
+
+
+def png_size(path):
+    with open(path, "rb") as f:
+        head = f.read(24)
+    assert head[:8] == b"\x89PNG\r\n\x1a\n", f"{path} is not a PNG"
+    return struct.unpack(">II", head[16:24])
+
+
+def run(script, folder):
+    return subprocess.run(["/usr/bin/python3", os.path.join(ROOT, "scripts", script), folder],
+                          capture_output=True, text=True, timeout=120)
+
+
+def plot_data():
+    t = [0.005 * i for i in range(400)]
+    com_y = [0.03 * math.sin(math.pi * x) for x in t]
+    zmp_y = [0.1 if math.sin(math.pi * x) > 0 else -0.1 for x in t]
+    gt = [0.01 * i for i in range(300)]
+    searching = [x < 1.0 for x in gt]
+    return {
+        "format": "vgrasp.plot_data/1",
+        "walking": {"generator": "preview", "swings": 4, "step_length_m": 0.1, "foot_lateral_m": 0.1,
+                    "step_period_s": 0.5, "t_s": t, "com_x_m": [0.1 * x for x in t], "com_y_m": com_y,
+                    "zmp_ref_x_m": [0.1 * x for x in t], "zmp_ref_y_m": zmp_y,
+                    "zmp_of_com_x_m": [0.1 * x for x in t], "zmp_of_com_y_m": zmp_y,
+                    "feet_m": [[0.1, -0.1], [0.2, 0.1]]},
+        "gaze": {"lambda_per_s": 3.0, "t_s": gt,
+                 "error_x": [None if s else 0.3 * math.exp(-3 * (x - 1)) for x, s in zip(gt, searching)],
+                 "error_y": [None if s else -0.1 * math.exp(-3 * (x - 1)) for x, s in zip(gt, searching)],
+                 "qd_pan_rad_s": [0.5 if s else -0.1 for s in searching], "qd_tilt_rad_s": [0.0] * len(gt),
+                 "searching": searching},
+        "pelvis": {"t_s": gt, "x_m": [0.3 * x for x in gt], "y_m": [0.0] * len(gt)},
+        "object_estimate_m": [1.2, -0.1, 0.9],
+    }
+
+
+class PlotRun(unittest.TestCase):
+    def test_draws_the_three_figures(self):
+        with tempfile.TemporaryDirectory() as d:
+            with open(os.path.join(d, "plot_data.json"), "w") as f:
+                json.dump(plot_data(), f)
+            r = run("plot-run", d)
+            self.assertEqual(r.returncode, 0, r.stderr)
+            self.assertEqual(png_size(os.path.join(d, "walking.png")), (1000, 1000))
+            self.assertEqual(png_size(os.path.join(d, "gaze.png")), (1000, 700))
+            self.assertEqual(png_size(os.path.join(d, "pelvis_path.png")), (700, 700))
+
+    def test_a_missing_series_is_named_with_the_file(self):
+        with tempfile.TemporaryDirectory() as d:
+            data = plot_data()
+            del data["gaze"]["qd_tilt_rad_s"]
+            path = os.path.join(d, "plot_data.json")
+            with open(path, "w") as f:
+                json.dump(data, f)
+            r = run("plot-run", d)
+            self.assertEqual(r.returncode, 1)
+            self.assertIn(path, r.stderr)
+            self.assertIn("'qd_tilt_rad_s'", r.stderr)
+
+    def test_series_of_different_lengths_are_refused(self):
+        with tempfile.TemporaryDirectory() as d:
+            data = plot_data()
+            data["walking"]["com_y_m"] = data["walking"]["com_y_m"][:-1]
+            with open(os.path.join(d, "plot_data.json"), "w") as f:
+                json.dump(data, f)
+            r = run("plot-run", d)
+            self.assertEqual(r.returncode, 1)
+            self.assertIn("'com_y_m' has 399 values, expected 400", r.stderr)
+
+    def test_no_data_says_where_it_should_come_from(self):
+        with tempfile.TemporaryDirectory() as d:
+            r = run("plot-run", d)
+            self.assertEqual(r.returncode, 1)
+            self.assertIn("control_client --plots", r.stderr)
+
+
+class PlotTrials(unittest.TestCase):
+    def lines(self):
+        out = []
+        for k in range(6):
+            for mode in ("single_step", "continuous"):
+                out.append({"mode": mode, "placement": k, "distance_m": 0.5 + 0.4 * k, "bearing_deg": -40 + 16 * k,
+                            "outcome": "grasped" if k != 3 else "collision", "feasible": k != 5})
+        return out
+
+    def test_draws_the_map(self):
+        with tempfile.TemporaryDirectory() as d:
+            with open(os.path.join(d, "trials.jsonl"), "w") as f:
+                for line in self.lines():
+                    f.write(json.dumps(line) + "\n")
+            r = run("plot-trials", d)
+            self.assertEqual(r.returncode, 0, r.stderr)
+            w, h = png_size(os.path.join(d, "map.png"))
+            self.assertEqual((w, h), (1300, 560))
+
+    def test_a_line_without_its_outcome_is_named(self):
+        with tempfile.TemporaryDirectory() as d:
+            lines = self.lines()
+            del lines[4]["outcome"]
+            path = os.path.join(d, "trials.jsonl")
+            with open(path, "w") as f:
+                for line in lines:
+                    f.write(json.dumps(line) + "\n")
+            r = run("plot-trials", d)
+            self.assertEqual(r.returncode, 1)
+            self.assertIn(f"{path}:5: missing field 'outcome'", r.stderr)
+
+
+if __name__ == "__main__":
+    unittest.main()
