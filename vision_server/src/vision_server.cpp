@@ -244,100 +244,130 @@ void VisionServer::handle_set_target(const net::Session::Ptr& s, const v1::SetTa
   s->send(reply);
 }
 
-void VisionServer::pipeline_loop() {
-  std::uint64_t seq = 0;
-  vision::MarkerPipeline pipeline(options_.marker);
-  std::uint64_t seen_revision = 0;
+// What the pipeline thread keeps from frame to frame.
+struct VisionServer::PipelineState {
+  explicit PipelineState(const vision::MarkerPipelineOptions& marker) : pipeline(marker) {}
+  std::uint64_t seq = 0;            ///< frames processed (the observation's frame_sequence)
+  vision::MarkerPipeline pipeline;  ///< detector, tracking and the target's colour range
+  std::uint64_t seen_revision = 0;  ///< the last SetTarget taken up
   log::CountedWarnings warnings;
-  std::unique_ptr<OperatorWindow> display;
-  if (options_.show) display = std::make_unique<OperatorWindow>("vgrasp vision_server: click the target");
+  std::unique_ptr<OperatorWindow> display;  ///< --show
+};
+
+// The pipeline thread: one frame at a time through the stages below; it never waits for a
+// client (publish only posts to the io thread).
+void VisionServer::pipeline_loop() {
+  PipelineState st(options_.marker);
+  if (options_.show) st.display = std::make_unique<OperatorWindow>("vgrasp vision_server: click the target");
   auto alive = alive_;
   while (!stopping_) {
     auto frame = source_->next();
-    if (!frame || (options_.max_frames > 0 && seq >= options_.max_frames)) {
-      log::info("source {} ended after {} frames", source_->name(), seq);
+    if (!frame || (options_.max_frames > 0 && st.seq >= options_.max_frames)) {
+      log::info("source {} ended after {} frames", source_->name(), st.seq);
       asio::post(io_, [this, alive] {
         if (*alive && on_source_end) on_source_end();
       });
       break;
     }
-    vision::CameraIntrinsics camera;
-    {
-      std::lock_guard lock(mutex_);
-      latest_frame_ = frame->bgr;
-      if (range_revision_ != seen_revision) {  // a SetTarget arrived
-        seen_revision = range_revision_;
-        // A pick also says which square: the next full-frame searches take the one under it.
-        if (new_pick_) pipeline.apply_pick(*new_pick_, new_pick_px_->x(), new_pick_px_->y());
-        else pipeline.set_range(range_);
-        new_pick_.reset();
-        new_pick_px_.reset();
-      }
-      if (frame->bgr.cols != camera_.width || frame->bgr.rows != camera_.height) {
-        const bool same_aspect = static_cast<long>(frame->bgr.cols) * camera_.height ==
-                                 static_cast<long>(frame->bgr.rows) * camera_.width;
-        if (options_.scale_calibration && same_aspect) {
-          log::warn("frame size {}x{} differs from calibration {}x{}: scaling the intrinsics (--scale-calibration)",
-                    frame->bgr.cols, frame->bgr.rows, camera_.width, camera_.height);
-          camera_ = camera_.scaled_to(frame->bgr.cols, frame->bgr.rows);
-          ++camera_revision_;
-          pipeline.reset_tracking();
-          v1::Envelope info;
-          proto::to_proto(camera_, camera_revision_, *info.mutable_camera_info());
-          server_.post_broadcast(info);
-        } else {
-          ++stats_.rejected_frames;
-          warnings.warn("frame rejected",
-                        fmt::format("frame is {}x{} but the calibration is {}x{}{}", frame->bgr.cols, frame->bgr.rows,
-                                    camera_.width, camera_.height,
-                                    same_aspect ? " (use --scale-calibration to scale the intrinsics)" : ""));
-          continue;
-        }
-      }
-      camera = camera_;
-    }
-    ++seq;
-    // The operator's click: --pick on the first frame, or a left click in the --show window.
-    std::optional<std::pair<double, double>> click;
-    if (seq == 1 && options_.pick_first_frame) click = options_.pick_first_frame;
-    if (display) {
-      if (auto c = display->take_click()) click = c;
-    }
-    if (click) {
-      const auto [u, v] = *click;
-      try {
-        const auto& pick = pipeline.pick(frame->bgr, u, v);
-        std::lock_guard lock(mutex_);
-        range_ = pick.range;
-        log::info("pick at {},{}: target range hue {}..{} sat {}..{} val {}..{}", u, v, pick.range.hue_min,
-                  pick.range.hue_max, pick.range.sat_min, pick.range.sat_max, pick.range.val_min, pick.range.val_max);
-      } catch (const std::invalid_argument& e) {
-        log::warn("pick at {},{}: {}; keeping the current range", u, v, e.what());
-      }
-    }
-    const vision::MarkerDetection& d = pipeline.process(frame->bgr, camera, frame->independent);
-    for (const std::string& note : pipeline.take_notes()) log::warn("{}", note);
-    if (display) display->show(frame->bgr, camera, d, options_.marker.marker_side_m);
-    if (!options_.annotate_dir.empty() && (seq - 1) % std::max<std::uint64_t>(1, options_.annotate_every) == 0) {
-      cv::Mat canvas = frame->bgr.clone();
-      vision::draw_detection(canvas, camera, d, options_.marker.marker_side_m);
-      cv::putText(canvas, fmt::format("frame {}  t = {:.2f} s", seq, frame->source_time_s), {10, canvas.rows - 10},
-                  cv::FONT_HERSHEY_SIMPLEX, 0.5, {255, 255, 255}, 1, cv::LINE_AA);
-      const std::string path = fmt::format("{}/frame_{:06d}.jpg", options_.annotate_dir, seq);
-      if (!cv::imwrite(path, canvas)) warnings.warn("annotate", "cannot write " + path);
-    }
-    v1::Envelope e;
-    auto* obs = e.mutable_marker_observation();
-    proto::to_proto(d, options_.marker.marker_side_m, *obs);
-    obs->set_frame_sequence(seq);
-    obs->set_capture_time_ns(frame->capture_time_ns);
-    obs->set_source_time_s(frame->source_time_s);
-    obs->set_camera_frame_id(camera.frame_id);
-    obs->set_publish_time_ns(net::wall_time_ns());
-    ++stats_.frames;
-    if (d.found && !d.pose_ambiguous) ++stats_.found;
-    server_.post_broadcast(std::move(e), net::Conflation::kObservation);
+    take_up_target(st, frame->bgr);
+    const std::optional<vision::CameraIntrinsics> camera = camera_for(st, frame->bgr);
+    if (!camera) continue;  // rejected: another size than the calibration
+    ++st.seq;
+    apply_operator_click(st, frame->bgr);
+    const vision::MarkerDetection& d = st.pipeline.process(frame->bgr, *camera, frame->independent);
+    for (const std::string& note : st.pipeline.take_notes()) log::warn("{}", note);
+    if (st.display) st.display->show(frame->bgr, *camera, d, options_.marker.marker_side_m);
+    annotate(st, *frame, *camera, d);
+    publish(st, *frame, *camera, d);
   }
+}
+
+// Keeps the frame for picks made from the io thread, and hands a SetTarget that arrived
+// since the last frame to the pipeline: a pick also says which square (the next full-frame
+// searches take the one under it), a range only the colour.
+void VisionServer::take_up_target(PipelineState& st, const cv::Mat& bgr) {
+  std::lock_guard lock(mutex_);
+  latest_frame_ = bgr;
+  if (range_revision_ == st.seen_revision) return;
+  st.seen_revision = range_revision_;
+  if (new_pick_) st.pipeline.apply_pick(*new_pick_, new_pick_px_->x(), new_pick_px_->y());
+  else st.pipeline.set_range(range_);
+  new_pick_.reset();
+  new_pick_px_.reset();
+}
+
+// The calibration this frame is processed with: the server's, or — with
+// --scale-calibration and the same aspect ratio — scaled to the frame (announced to the
+// clients as a new CameraInfo). nullopt when the frame must be rejected (counted, warned).
+std::optional<vision::CameraIntrinsics> VisionServer::camera_for(PipelineState& st, const cv::Mat& bgr) {
+  std::lock_guard lock(mutex_);
+  if (bgr.cols == camera_.width && bgr.rows == camera_.height) return camera_;
+  const bool same_aspect = static_cast<long>(bgr.cols) * camera_.height == static_cast<long>(bgr.rows) * camera_.width;
+  if (!options_.scale_calibration || !same_aspect) {
+    ++stats_.rejected_frames;
+    st.warnings.warn("frame rejected", fmt::format("frame is {}x{} but the calibration is {}x{}{}", bgr.cols, bgr.rows,
+                                                   camera_.width, camera_.height,
+                                                   same_aspect ? " (use --scale-calibration to scale the intrinsics)" : ""));
+    return std::nullopt;
+  }
+  log::warn("frame size {}x{} differs from calibration {}x{}: scaling the intrinsics (--scale-calibration)", bgr.cols,
+            bgr.rows, camera_.width, camera_.height);
+  camera_ = camera_.scaled_to(bgr.cols, bgr.rows);
+  ++camera_revision_;
+  st.pipeline.reset_tracking();
+  v1::Envelope info;
+  proto::to_proto(camera_, camera_revision_, *info.mutable_camera_info());
+  server_.post_broadcast(info);
+  return camera_;
+}
+
+// The operator's click: --pick on the first frame, or a left click in the --show window.
+void VisionServer::apply_operator_click(PipelineState& st, const cv::Mat& bgr) {
+  std::optional<std::pair<double, double>> click;
+  if (st.seq == 1 && options_.pick_first_frame) click = options_.pick_first_frame;
+  if (st.display) {
+    if (auto c = st.display->take_click()) click = c;
+  }
+  if (!click) return;
+  const auto [u, v] = *click;
+  try {
+    const auto& pick = st.pipeline.pick(bgr, u, v);
+    std::lock_guard lock(mutex_);
+    range_ = pick.range;
+    log::info("pick at {},{}: target range hue {}..{} sat {}..{} val {}..{}", u, v, pick.range.hue_min, pick.range.hue_max,
+              pick.range.sat_min, pick.range.sat_max, pick.range.val_min, pick.range.val_max);
+  } catch (const std::invalid_argument& e) {
+    log::warn("pick at {},{}: {}; keeping the current range", u, v, e.what());
+  }
+}
+
+// --annotate DIR: every --annotate-every-th frame as JPEG with the detection drawn on it.
+void VisionServer::annotate(PipelineState& st, const Frame& frame, const vision::CameraIntrinsics& camera,
+                            const vision::MarkerDetection& d) {
+  if (options_.annotate_dir.empty() || (st.seq - 1) % std::max<std::uint64_t>(1, options_.annotate_every) != 0) return;
+  cv::Mat canvas = frame.bgr.clone();
+  vision::draw_detection(canvas, camera, d, options_.marker.marker_side_m);
+  cv::putText(canvas, fmt::format("frame {}  t = {:.2f} s", st.seq, frame.source_time_s), {10, canvas.rows - 10},
+              cv::FONT_HERSHEY_SIMPLEX, 0.5, {255, 255, 255}, 1, cv::LINE_AA);
+  const std::string path = fmt::format("{}/frame_{:06d}.jpg", options_.annotate_dir, st.seq);
+  if (!cv::imwrite(path, canvas)) st.warnings.warn("annotate", "cannot write " + path);
+}
+
+// The observation on the wire, serialised once here and posted to the io thread, where a
+// newer observation replaces an unsent older one in each client's queue.
+void VisionServer::publish(PipelineState& st, const Frame& frame, const vision::CameraIntrinsics& camera,
+                           const vision::MarkerDetection& d) {
+  v1::Envelope e;
+  auto* obs = e.mutable_marker_observation();
+  proto::to_proto(d, options_.marker.marker_side_m, *obs);
+  obs->set_frame_sequence(st.seq);
+  obs->set_capture_time_ns(frame.capture_time_ns);
+  obs->set_source_time_s(frame.source_time_s);
+  obs->set_camera_frame_id(camera.frame_id);
+  obs->set_publish_time_ns(net::wall_time_ns());
+  ++stats_.frames;
+  if (d.found && !d.pose_ambiguous) ++stats_.found;
+  server_.post_broadcast(std::move(e), net::Conflation::kObservation);
 }
 
 }  // namespace vgrasp::vision_server

@@ -77,7 +77,16 @@ class VisionServer {
   std::function<void()> on_source_end;
 
  private:
+  // The pipeline thread's loop and its stages, in order (vision_server.cpp).
+  struct PipelineState;
   void pipeline_loop();
+  void take_up_target(PipelineState& st, const cv::Mat& bgr);
+  std::optional<vision::CameraIntrinsics> camera_for(PipelineState& st, const cv::Mat& bgr);
+  void apply_operator_click(PipelineState& st, const cv::Mat& bgr);
+  void annotate(PipelineState& st, const Frame& frame, const vision::CameraIntrinsics& camera,
+                const vision::MarkerDetection& d);
+  void publish(PipelineState& st, const Frame& frame, const vision::CameraIntrinsics& camera,
+               const vision::MarkerDetection& d);
   void start_pipeline();
   struct Drain;
   void drain_step(const std::shared_ptr<Drain>& d);
