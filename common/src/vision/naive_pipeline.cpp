@@ -38,7 +38,7 @@ MarkerDetection lost(MarkerDetection d, std::string reason) {
 
 }  // namespace
 
-void hsv_in_range(const cv::Mat& hsv, const HsvRange& r, cv::Mat& mask) {
+void hsv_range_mask(const cv::Mat& hsv, const HsvRange& r, cv::Mat& mask) {
   if (!r.wraps()) {
     cv::inRange(hsv, cv::Scalar(r.hue_min, r.sat_min, r.val_min), cv::Scalar(r.hue_max, r.sat_max, r.val_max), mask);
     return;
@@ -79,7 +79,7 @@ MarkerDetection detect_marker_naive(const cv::Mat& bgr, const CameraIntrinsics& 
 
   cv::Mat hsv, mask;
   cv::cvtColor(bgr, hsv, cv::COLOR_BGR2HSV);
-  hsv_in_range(hsv, p.range, mask);
+  hsv_range_mask(hsv, p.range, mask);
   clock.mark("threshold");
 
   const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, {3, 3});

@@ -140,7 +140,8 @@ void detect_marker(const cv::Mat& bgr, const CameraIntrinsics& cam, const Marker
 MarkerDetection detect_marker(const cv::Mat& bgr, const CameraIntrinsics& cam, const MarkerDetectorConfig& cfg,
                               MarkerWorkspace& ws);
 
-/// The fused HSV test of one BGR pixel (exposed for tests: equals cvtColor+inRange).
+/// The fused HSV test of one BGR pixel (exposed for tests: equals cvtColor+inRange). The
+/// whole-image form, an HSV image to a mask, is hsv_range_mask (naive_pipeline.hpp).
 bool hsv_in_range(std::uint8_t b, std::uint8_t g, std::uint8_t r, const HsvRange& range);
 
 /// Labels four clockwise corners: first-frame rule (index of label 1 = up-left-most direction).

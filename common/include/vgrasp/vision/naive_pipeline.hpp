@@ -35,7 +35,8 @@ MarkerDetection detect_marker_naive(const cv::Mat& bgr, const CameraIntrinsics& 
 /// top-left diagonal of their centroid (labels 1..4). Shared by all detectors.
 std::array<Vec2, 4> order_corners_clockwise_from_top_left(const std::array<Vec2, 4>& pts);
 
-/// The binary mask (255 = selected) of `hsv` within `range`, handling hue wrap-around.
-void hsv_in_range(const cv::Mat& hsv, const HsvRange& range, cv::Mat& mask);
+/// The binary mask (255 = selected) of `hsv` within `range`, handling hue wrap-around (the
+/// thesis pipeline's threshold; one BGR pixel at a time: hsv_in_range in marker_detector.hpp).
+void hsv_range_mask(const cv::Mat& hsv, const HsvRange& range, cv::Mat& mask);
 
 }  // namespace vgrasp::vision
