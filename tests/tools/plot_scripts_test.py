@@ -1,5 +1,6 @@
 #!/usr/bin/python3
-"""scripts/plot-run and scripts/plot-trials: the PNGs they draw, and their errors on bad data.
+"""scripts/plot-run and scripts/plot-trials: the PNGs they draw, and their errors on bad data;
+scripts/figures-tables: the tables it writes into a document from benchmark outputs.
 
 Usage: plot_scripts_test.py REPO_ROOT. The plot data and trial lines are written here in
 the formats control_client --plots and sim_trials write (vgrasp.plot_data/1, trials.jsonl);
@@ -122,6 +123,40 @@ class PlotTrials(unittest.TestCase):
             r = run("plot-trials", d)
             self.assertEqual(r.returncode, 1)
             self.assertIn(f"{path}:5: missing field 'outcome'", r.stderr)
+
+
+class FiguresTables(unittest.TestCase):
+    DOC = "intro\n\n<!-- figures: walking_bench -->\nold table\n<!-- /figures -->\n\nafter\n"
+
+    def run_tables(self, d, output):
+        doc = os.path.join(d, "doc.md")
+        with open(doc, "w") as f:
+            f.write(self.DOC)
+        folder = os.path.join(d, "figures-2030-01-02")
+        os.makedirs(folder)
+        with open(os.path.join(folder, "walking_bench.txt"), "w") as f:
+            f.write(output)
+        r = subprocess.run(["/usr/bin/python3", os.path.join(ROOT, "scripts", "figures-tables"), folder],
+                           capture_output=True, text=True, timeout=60, env=dict(os.environ, VGRASP_FIGURES_DOC=doc))
+        return r, open(doc).read()
+
+    def test_the_block_becomes_the_table_of_the_output(self):
+        with tempfile.TemporaryDirectory() as d:
+            r, doc = self.run_tables(d, "walking benchmark: plan 15.80 s\n"
+                                        "  preview (Kajita 2003, 1.6 s)     ticks  3161  per tick  0.401 us (incl. error bookkeeping)"
+                                        "  reset    0.20 ms  ZMP rms 0.297 mm  max 1.587 mm\n")
+            self.assertEqual(r.returncode, 0, r.stderr)
+            self.assertIn("| preview control (Kajita 2003, 1.6 s look-ahead) | 0.297 mm | 1.587 mm | 0.40 µs |", doc)
+            self.assertIn("(`scripts/figures walking_bench`, 2030-01-02)", doc)
+            self.assertNotIn("old table", doc)
+            self.assertTrue(doc.startswith("intro\n") and doc.endswith("after\n"))
+
+    def test_an_output_it_cannot_read_is_named_and_the_document_kept(self):
+        with tempfile.TemporaryDirectory() as d:
+            r, doc = self.run_tables(d, "something else entirely\n")
+            self.assertEqual(r.returncode, 1)
+            self.assertIn("walking_bench.txt: no line like", r.stderr)
+            self.assertEqual(doc, self.DOC)
 
 
 if __name__ == "__main__":
