@@ -145,9 +145,11 @@ void Behaviour::on_observation(const Observation& obs) {
       (rs.q_neck - survey_best_q_neck_).cwiseAbs().maxCoeff() > control::deg2rad(3.0))
     return;
   // Jump gate: the box does not move by itself; a marker far from the estimate is another
-  // red object (or a wrong pose) unless nothing else has been seen for jump_reset_s.
-  if (X_WO_ && (X_WO.translation() - X_WO_->translation()).norm() > cfg_.behaviour.jump_gate_m &&
-      obs.t_s - last_obs_t_ < cfg_.behaviour.jump_reset_s) {
+  // red object (or a wrong pose) unless nothing else has been seen for jump_reset_s — and,
+  // once the robot walks towards the estimate, always (unless jump_reset_after_walking).
+  const bool may_reset = obs.t_s - last_obs_t_ >= cfg_.behaviour.jump_reset_s &&
+                         (steps_commanded_ == 0 || cfg_.behaviour.jump_reset_after_walking);
+  if (X_WO_ && (X_WO.translation() - X_WO_->translation()).norm() > cfg_.behaviour.jump_gate_m && !may_reset) {
     if (jumps_rejected_++ == 0)
       log::warn("behaviour: observation {:.2f} m from the marker estimate ignored (jump gate {:.2f} m; counted, logged once)",
                 (X_WO.translation() - X_WO_->translation()).norm(), cfg_.behaviour.jump_gate_m);

@@ -228,6 +228,7 @@ ClientConfig parse_client_config(const std::string& yaml_text, const std::string
       {"track_max_s", [&](N n, K k) { c.behaviour.track_max_s = p.positive(n, k); }},
       {"jump_gate_m", [&](N n, K k) { c.behaviour.jump_gate_m = p.positive(n, k); }},
       {"jump_reset_s", [&](N n, K k) { c.behaviour.jump_reset_s = p.positive(n, k); }},
+      {"jump_reset_after_walking", [&](N n, K k) { c.behaviour.jump_reset_after_walking = p.boolean(n, k); }},
   };
   Readers safety{
       {"joint_margin_deg", [&](N n, K k) { c.safety.joint_margin_rad = control::deg2rad(p.non_negative(n, k)); }},

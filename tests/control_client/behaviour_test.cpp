@@ -194,6 +194,52 @@ TEST(Behaviour, AnotherRedObjectFarFromTheEstimateIsIgnored) {
   EXPECT_LT((sim.behaviour->X_WO_estimate()->translation() - sim.vision.X_WO.translation()).norm(), 0.1);
 }
 
+// After two steps the true marker goes out of view for good and, 4 s later (past
+// jump_reset_s), another red object 1.5 m beside the box is seen steadily: the robot, which
+// has walked towards its estimate, does not take it (it ends LOST, never walking to it);
+// with jump_reset_after_walking (the rule for targets that may be moved) it does.
+double walk_towards_decoy_after_search(bool reset_after_walking, Sim& sim) {
+  sim.cfg.behaviour.jump_reset_after_walking = reset_after_walking;
+  sim.start(box_at(1.5, 0.0, kTableZ), 0.0);
+  Pose X_WO_other = sim.vision.X_WO;
+  X_WO_other.translation() += Vec3(0.0, 1.5, 0.0);
+  double blind_from = -1.0, next = 0.0;
+  sim.run(120.0, [&](double t) {
+    if (blind_from < 0 && sim.behaviour->steps_commanded() >= 2 && sim.robot->read().standing_still) blind_from = t;
+    if (blind_from < 0) return;
+    sim.vision.blind = true;
+    if (t < blind_from + 4.0 || t < next) return;
+    next = t + 0.1;
+    const RobotState rs = sim.robot->read();
+    const Pose X_WC = rs.X_WB * control::camera_in_pelvis(sim.desc, rs.q_neck[0], rs.q_neck[1]);
+    const Pose X_CO = X_WC.inverse() * X_WO_other;
+    const Vec3 p = X_CO.translation();
+    if (p.z() > 0.1 && std::abs(p.x() / p.z()) < std::tan(deg2rad(30)) && std::abs(p.y() / p.z()) < std::tan(deg2rad(23)))
+      sim.behaviour->on_observation({t, X_CO, 0});
+  });
+  EXPECT_GT(blind_from, 0.0);
+  // How far the pelvis went towards the other object (its y), from where it stood when blinded.
+  return sim.robot->read().X_WB.translation().y();
+}
+
+TEST(Behaviour, AfterWalkingAFarSightingAfterASearchIsNotTakenForTheTarget) {
+  Sim sim;
+  const double y = walk_towards_decoy_after_search(false, sim);
+  EXPECT_LT(std::abs(y), 0.05) << "walked towards the other red object";
+  EXPECT_GT(sim.behaviour->jumps_rejected(), 10u);
+  ASSERT_TRUE(sim.behaviour->X_WO_estimate());
+  EXPECT_LT((sim.behaviour->X_WO_estimate()->translation() - sim.vision.X_WO.translation()).norm(), 0.1);
+  EXPECT_NE(sim.behaviour->state(), BehaviourState::kDone);
+}
+
+TEST(Behaviour, WithJumpResetAfterWalkingAFarSightingAfterASearchIsTaken) {
+  Sim sim;
+  const double y = walk_towards_decoy_after_search(true, sim);
+  ASSERT_TRUE(sim.behaviour->X_WO_estimate());
+  EXPECT_GT(sim.behaviour->X_WO_estimate()->translation().y(), 1.0) << "the estimate moved to the other object";
+  EXPECT_GT(y, 0.05) << "walked towards the other object";
+}
+
 TEST(Behaviour, ContinuousModeReplansAtStepBoundariesAndGrasps) {
   Sim single, cont;
   cont.cfg.walk.mode = WalkMode::kContinuous;

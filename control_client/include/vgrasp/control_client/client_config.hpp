@@ -96,8 +96,13 @@ struct BehaviourConfig {
   /// target is out of view): ignored, counted, logged once...
   double jump_gate_m = 0.25;
   /// ...unless nothing but such observations arrived for this long: then the estimate is
-  /// reset to the new one (the target was really moved, or the first one was not it).
+  /// reset to the new one (the first one was not it, or the target was really moved)...
   double jump_reset_s = 3.0;
+  /// ...and only before the first step, unless this is set: once the robot walks towards the
+  /// estimate, a far sighting after a search is far more often another red object than a
+  /// moved target (200 held-out trials: 7 of 12 table collisions were the robot walking to
+  /// a red object seen 3 s into a search). Set it for targets that may be moved.
+  bool jump_reset_after_walking = false;
 };
 
 struct ClientConfig {
