@@ -63,7 +63,7 @@ behaviour:
   track_max_s: 2.0
   jump_gate_m: 0.25          # marker farther than this from the estimate (in W): ignored...
   jump_reset_s: 3.0          # ...unless only such observations came for this long...
-  jump_reset_after_walking: false  # ...before the first step only (true: also after; for targets that may be moved)
+  jump_reset_after_walking: true   # ...also after the first step (false: before it only; fewer walks to decoys, fewer grasps)
 safety:                      # the safety layer between behaviour and robot (second, looser check)
   joint_margin_deg: 0.0      # commanded joints stay this far inside their limits
   max_step_length_m: 0.35    # longer steps are refused

@@ -98,11 +98,13 @@ struct BehaviourConfig {
   /// ...unless nothing but such observations arrived for this long: then the estimate is
   /// reset to the new one (the first one was not it, or the target was really moved)...
   double jump_reset_s = 3.0;
-  /// ...and only before the first step, unless this is set: once the robot walks towards the
-  /// estimate, a far sighting after a search is far more often another red object than a
-  /// moved target (200 held-out trials: 7 of 12 table collisions were the robot walking to
-  /// a red object seen 3 s into a search). Set it for targets that may be moved.
-  bool jump_reset_after_walking = false;
+  /// ...also after the first step while this is set (the default). Off, a far sighting after
+  /// a search never replaces the estimate once the robot walks towards it: on held-out
+  /// placements 7 of 12 table collisions were the robot walking to a red object seen 3 s
+  /// into a search, and off they end LOST instead; but off also loses grasps that the reset
+  /// recovers (200 trials on seed 1: 185 instead of 192 per mode). Measured in
+  /// docs/simulator.md.
+  bool jump_reset_after_walking = true;
 };
 
 struct ClientConfig {
