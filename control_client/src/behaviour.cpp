@@ -63,6 +63,7 @@ Behaviour::Behaviour(const control::RobotDescription& description, const ClientC
   trace_.gaze_t_s.reserve(kReserve);
   trace_.image_error.reserve(kReserve);
   trace_.qd_neck.reserve(kReserve);
+  trace_.gaze_searching.reserve(kReserve);
   const RobotState rs = robot_.read();
   steps_done_seen_ = rs.steps_done;
   t_ = state_since_ = rs.t_s;
