@@ -1,5 +1,6 @@
 #include "vgrasp/stereo/modelling.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <set>
@@ -15,6 +16,10 @@ namespace vgrasp::stereo {
 namespace {
 
 const char* side_name(int i) { return i == 0 ? "left" : "right"; }
+
+// A vertex line from fewer edge points, or spanning less, is weak (see vertex()).
+constexpr int kMinLinePoints = 8;
+constexpr double kMinLineLength_px = 6.0;
 
 std::string rect_text(const cv::Rect& r) {
   std::ostringstream s;
@@ -66,7 +71,11 @@ struct ObjectBuilder {
     return false;
   }
 
-  // One vertex: lines in each image, intersected, undistorted, triangulated.
+  // One vertex: each rectangle's edge points undistorted (ideal pixels), a line
+  // fitted to them, the lines intersected and triangulated. A line of too little
+  // support (a few edge points, a short run) is left out when at least two good
+  // lines remain: its direction is noise, and at a shallow crossing it would
+  // drag the vertex by pixels.
   std::optional<MeasuredPoint> vertex(const VertexSpec& v, std::string* error) {
     const std::string feature = "vertex '" + v.name + "'";
     MeasuredPoint m;
@@ -74,41 +83,80 @@ struct ObjectBuilder {
     Vec2 ideal[2];
     for (int i = 0; i < 2; ++i) {
       if (!image_ok(i, feature, error)) return std::nullopt;
-      std::vector<Line2> lines;
+      std::vector<std::pair<size_t, Line2>> lines;  // (rectangle, line)
+      std::vector<size_t> weak;                      // rectangles with a line of too little support
+      std::optional<size_t> first_failure;           // the first rectangle with too few points for a line
+      const size_t first_trace = out.features.size();
       for (size_t j = 0; j < v.rects[i].size(); ++j) {
         const RectSpec& r = v.rects[i][j];
-        const LineFeature f = fit_line_in_rect(images.image[i], r.rect, options_for(spec.edges, r));
+        const EdgePoints edges = detect_edges(images.image[i], r.rect, options_for(spec.edges, r));
         FeatureTrace t;
         t.image = i;
         t.label = spec.name + "/" + v.name + "/" + side_name(i) + "/" + std::to_string(j + 1);
         t.rect = r.rect;
-        t.status = f.status;
-        t.reason = f.reason;
-        t.edge_points_px = f.edges.points_px;
-        if (f.status == FeatureStatus::kOk) t.line = f.line;
-        out.features.push_back(std::move(t));
-        if (f.status != FeatureStatus::kOk) {
-          *error = where(feature, i, static_cast<int>(j), r.rect) + ": " +
-                   (f.reason.empty() ? to_string(f.status) : f.reason);
+        t.status = edges.status;
+        t.edge_points_px = edges.points_px;
+        std::optional<Line2> line;
+        if (edges.status == FeatureStatus::kOk) {
+          std::vector<Vec2> undistorted;
+          undistorted.reserve(edges.points_px.size());
+          for (const Vec2& p : edges.points_px) undistorted.push_back(to_ideal_pixel(info.rig, i, p));
+          if (undistorted.size() >= 3) line = fit_line(undistorted);
+          if (!line) {
+            t.status = FeatureStatus::kTooFewPoints;
+            t.reason = "only " + std::to_string(edges.points_px.size()) + " edge points for a line";
+          }
+        } else {
+          t.reason = to_string(edges.status);
+        }
+        if (!line) {
+          // Too few points is a weak edge like a short one; anything else (outside the
+          // image, no edge at all) is the operator's to mend.
+          if (t.status == FeatureStatus::kTooFewPoints && !first_failure) first_failure = j;
+          out.features.push_back(std::move(t));
+          if (out.features.back().status == FeatureStatus::kTooFewPoints) continue;
+          *error = where(feature, i, static_cast<int>(j), r.rect) + ": " + out.features.back().reason;
           return std::nullopt;
         }
-        lines.push_back(f.line);
+        double lo = 1e18, hi = -1e18;
+        for (const Vec2& p : edges.points_px) {
+          const double s = line->direction.dot(to_ideal_pixel(info.rig, i, p) - line->point);
+          lo = std::min(lo, s), hi = std::max(hi, s);
+        }
+        if (line->n_points < kMinLinePoints || hi - lo < kMinLineLength_px) weak.push_back(j);
+        t.status = FeatureStatus::kOk;
+        t.line = *line;
+        out.features.push_back(std::move(t));
+        lines.emplace_back(j, *line);
       }
-      const Vertex2 x = intersect_lines(lines);
+      if (lines.size() - weak.size() >= 2) {
+        // Enough good lines: the weak ones (and rectangles with too few points) are left out.
+        std::erase_if(lines, [&](const auto& l) { return std::find(weak.begin(), weak.end(), l.first) != weak.end(); });
+        for (size_t j : weak)
+          out.features[first_trace + j].reason =
+              "weak edge (" + std::to_string(out.features[first_trace + j].line->n_points) + " points): not used, the other lines suffice";
+      } else if (first_failure) {
+        const FeatureTrace& t = out.features[first_trace + *first_failure];
+        *error = where(feature, i, static_cast<int>(*first_failure), t.rect) + ": " + t.reason;
+        return std::nullopt;
+      }
+      std::vector<Line2> used;
+      for (const auto& l : lines) used.push_back(l.second);
+      const Vertex2 x = intersect_lines(used);
       if (x.status != FeatureStatus::kOk) {
         *error = where(feature, i, -1, {}) + ": the lines do not intersect (" +
                  (x.reason.empty() ? to_string(x.status) : x.reason) + ")";
         return std::nullopt;
       }
+      ideal[i] = x.point_px;
+      m.uv_px[i] = to_measured_pixel(info.rig, i, x.point_px);
+      m.line_rms_px[i] = x.rms_residual;
       const cv::Size sz = images.image[i].size();
-      if (!(x.point_px.x() > -0.5 * sz.width && x.point_px.x() < 1.5 * sz.width &&
-            x.point_px.y() > -0.5 * sz.height && x.point_px.y() < 1.5 * sz.height)) {
+      if (!(m.uv_px[i].x() > -0.5 * sz.width && m.uv_px[i].x() < 1.5 * sz.width &&
+            m.uv_px[i].y() > -0.5 * sz.height && m.uv_px[i].y() < 1.5 * sz.height)) {
         *error = where(feature, i, -1, {}) + ": the lines meet far outside the image";
         return std::nullopt;
       }
-      m.uv_px[i] = x.point_px;
-      m.line_rms_px[i] = x.rms_residual;
-      ideal[i] = to_ideal_pixel(info.rig, i, x.point_px);
     }
     const auto p = triangulate(info.P(0), info.P(1), ideal[0], ideal[1]);
     if (!p) {

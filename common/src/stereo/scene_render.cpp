@@ -283,7 +283,6 @@ cv::Mat render_view(const std::vector<TriangleMesh>& meshes, const ViewCamera& c
 
 namespace {
 
-cv::Point2d cvp(const Vec2& p) { return {p.x(), p.y()}; }
 
 std::vector<Vec3> circle_points_for_overlay(const Pose& X, double radius, int n = 72) {
   std::vector<Vec3> c;
@@ -320,14 +319,23 @@ cv::Mat draw_overlay(const cv::Mat& gray, int image_index, const std::vector<Obj
       for (const Vec2& p : t.edge_points_px)
         if (p.x() >= 0 && p.y() >= 0 && p.x() < img.cols && p.y() < img.rows)
           img.at<cv::Vec3b>(cvRound(p.y()), cvRound(p.x())) = cv::Vec3b(0, 255, 255);
-      if (t.line) {
-        const Vec2 a = t.line->point - t.line->direction * 0.75 * std::hypot(t.rect.width, t.rect.height);
-        const Vec2 b = t.line->point + t.line->direction * 0.75 * std::hypot(t.rect.width, t.rect.height);
-        polyline_px(img, {a, b}, cv::Scalar(255, 255, 0), 1);
+      if (t.line) {  // fitted in ideal pixels: drawn through the distortion, so it follows the edge
+        const double half = 0.75 * std::hypot(t.rect.width, t.rect.height);
+        std::vector<Vec2> px;
+        for (int k = -8; k <= 8; ++k)
+          px.push_back(to_measured_pixel(rig, image_index, t.line->point + t.line->direction * (half * k / 8.0)));
+        polyline_px(img, px, cv::Scalar(255, 255, 0), 1);
       }
-      if (t.ellipse)
-        cv::ellipse(img, cvp(t.ellipse->centre), cv::Size2d(t.ellipse->a, t.ellipse->b),
-                    t.ellipse->angle * 180 / M_PI, 0, 360, cv::Scalar(255, 255, 0), 1, cv::LINE_AA);
+      if (t.ellipse) {  // in ideal pixels too
+        const Ellipse2& e = *t.ellipse;
+        const Vec2 ax(std::cos(e.angle), std::sin(e.angle)), ay(-ax.y(), ax.x());
+        std::vector<Vec2> px;
+        for (int k = 0; k <= 72; ++k) {
+          const double a = 2 * M_PI * k / 72;
+          px.push_back(to_measured_pixel(rig, image_index, e.centre + e.a * std::cos(a) * ax + e.b * std::sin(a) * ay));
+        }
+        polyline_px(img, px, cv::Scalar(255, 255, 0), 1);
+      }
       if (!ok)
         cv::putText(img, t.label + ": " + t.reason, cv::Point(t.rect.x, std::max(12, t.rect.y - 3)),
                     cv::FONT_HERSHEY_SIMPLEX, 0.35, cv::Scalar(0, 0, 255), 1, cv::LINE_AA);

@@ -39,10 +39,12 @@ struct FeatureTrace {
   std::string label;   ///< "box/vertex 2/left/rect 1"
   cv::Rect rect;
   FeatureStatus status = FeatureStatus::kNoEdgeFound;
-  std::string reason;
-  std::vector<Vec2> edge_points_px;
+  std::string reason;                ///< why it failed, or why an ok line was left out of its vertex
+  std::vector<Vec2> edge_points_px;  ///< measured (distorted) pixels, as detected
+  /// Fitted to the undistorted edge points: in ideal pixels (to_measured_pixel
+  /// maps it back onto the image, where a straight edge of a distorting lens is curved).
   std::optional<Line2> line;
-  std::optional<Ellipse2> ellipse;
+  std::optional<Ellipse2> ellipse;   ///< likewise fitted in ideal pixels
 };
 
 struct MeasuredPoint {
