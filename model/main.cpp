@@ -5,7 +5,7 @@
 //   model interactive --left L.png --right R.png --calibration C.yaml --save S.yaml
 //   model calibrate --left L*.png --right R*.png --board 9x6 --square 0.025 -o C.yaml
 //   model calibrate --points plate.csv --size 640x480 [--h34] -o C.yaml
-//   model paper                               # the paper's experiments, Markdown table
+//   model paper [--seeds 100]                 # the paper's experiments, true and calibrated P, Markdown table
 // `run` writes scene.json, scene.gltf, <view>_{left,right}_overlay.png and
 // view.png (the modelled scene with the robot) and prints one line per
 // object. Exit 0 when every object was modelled, 2 when some were not (the
@@ -168,42 +168,42 @@ int example(const std::string& dir, const std::string& rig_name, unsigned seed) 
   return 0;
 }
 
-struct PaperRow {
-  std::string experiment, quantity, ours, paper;
-};
-
-std::vector<PaperRow> paper_rows(const PaperReproduction& x) {
-  std::vector<PaperRow> r;
-  const char* fit[2] = {"normalised DLT", "h34 = 1 fit"};
-  for (int m = 0; m < 2; ++m)
-    r.push_back({"§4.1 stereo accuracy", fmt::format("3-D error, 99 points, σ {:.1f} px, {}", x.sigma_px, fit[m]),
-                 fmt::format("mean {:.3f} mm, max {:.3f} mm", x.calib_mean_mm[m], x.calib_max_mm[m]), "< 0.6 mm (16 mm lenses)"});
-  const char* where[2] = {"≈ 0.30 m", "≈ 0.37 m"};
-  const char* paper_sphere[2] = {"0.82 %", "0.74 %"};
-  for (int p = 0; p < 2; ++p)
-    r.push_back({"Table 1 sphere r = 1.885 cm", fmt::format("radius error at {} (8 mm lenses)", where[p]),
-                 fmt::format("{:+.3f} % cone tangency, {:+.3f} % corrected Eqs. 4–6, {:+.1f} % as printed",
-                             x.sphere_err_pct[p][0], x.sphere_err_pct[p][1], x.sphere_err_pct[p][2]),
-                 paper_sphere[p]});
-  r.push_back({"§4.2.2 multi-view", "common points after registration (Cayley)",
-               fmt::format("rms {:.3f} mm, max {:.3f} mm", x.multiview_rms_mm, x.multiview_max_mm), "vertex errors < 0.6 mm"});
-  r.push_back({"§4.2.2 multi-view", "largest error of a known size (box, sphere, cylinder)",
-               fmt::format("{:.3f} mm", x.multiview_size_err_max_mm), "< 0.6 mm"});
-  const char* paper_mating[3] = {"0.241 %", "0.365 %", "0.39 %"};
-  for (int k = 0; k < 3; ++k)
-    r.push_back({"Table 2 part mating", fmt::format("distance error at {:.1f} cm", 100 * (k == 0 ? 0.091 : k == 1 ? 0.081 : 0.071)),
-                 fmt::format("{:.3f} %, {}", x.mating_err_pct[k], x.mating_go[k] ? "go" : "no-go"), paper_mating[k]});
-  return r;
+std::string stats_text(const FigureStats& s) {
+  return fmt::format("{:.3f} ± {:.3f} [{:.3f}, {:.3f}]", s.mean, s.sd, s.min, s.max);
 }
 
+struct PaperArgs {
+  unsigned first_seed = 1;
+  int seeds = 100;
+  double sigma_px = 0.5;
+  int threads = 0;
+};
 
-int paper(unsigned seed) {
-  const PaperReproduction x = reproduce_paper(seed);
-  std::cout << "| experiment | quantity | vgrasp (rendered data, seed " << seed << ") | paper |\n|---|---|---|---|\n";
-  for (const PaperRow& r : paper_rows(x))
-    std::cout << "| " << r.experiment << " | " << r.quantity << " | " << r.ours << " | " << r.paper << " |\n";
-  for (const std::string& e : x.errors) std::cout << "error: " << e << "\n";
-  return x.errors.empty() ? 0 : 2;
+int paper(const PaperArgs& a) {
+  if (a.seeds < 1) throw std::invalid_argument("--seeds: expected at least 1, got " + std::to_string(a.seeds));
+  if (!(a.sigma_px >= 0)) throw std::invalid_argument("--sigma: expected a pixel noise >= 0");
+  const auto runs = reproduce_paper_seeds(a.first_seed, a.seeds, a.sigma_px, a.threads);
+  std::cout << fmt::format("{} seeds ({}…{}), pixel noise σ {} px on the calibration plate; mean ± sd [min, max] over the "
+                           "seeds; \"calibrated\": every experiment modelled with rigs calibrated from that seed's plate\n\n",
+                           a.seeds, a.first_seed, a.first_seed + a.seeds - 1, a.sigma_px);
+  std::cout << "| experiment | quantity | true P | calibrated rig | paper | calibrated beats the paper |\n"
+               "|---|---|---|---|---|---|\n";
+  for (const PaperRow& r : paper_table(runs)) {
+    std::string exact = stats_text(r.exact) + " " + r.unit, cal = stats_text(r.calibrated) + " " + r.unit;
+    if (r.go_exact >= 0) {
+      exact += fmt::format(", go {}/{}", r.go_exact, a.seeds);
+      cal += fmt::format(", go {}/{}", r.go_calibrated, a.seeds);
+    }
+    std::cout << "| " << r.experiment << " | " << r.quantity << " | " << exact << " | " << cal << " | " << r.paper << " | "
+              << (r.paper_value > 0 ? (r.beats_paper() ? "yes" : "**no**") : "—") << " |\n";
+  }
+  size_t n_errors = 0;
+  for (const auto& run : runs)
+    for (const std::string& e : run.errors) {
+      if (++n_errors <= 20) std::cout << "error (seed " << run.seed << "): " << e << "\n";
+    }
+  if (n_errors > 20) std::cout << "... " << n_errors - 20 << " more errors\n";
+  return n_errors == 0 ? 0 : 2;
 }
 
 // `model calibrate`: either route into one stereo calibration file.
@@ -301,9 +301,13 @@ int main(int argc, char** argv) {
   int_cmd->add_option("--calibration", iopt.calibration, "stereo calibration file")->required();
   int_cmd->add_option("--save", iopt.script_out, "operator script to write")->required();
   int_cmd->add_option("--script", iopt.script_in, "operator script to continue from");
-  unsigned paper_seed = 1;
-  auto* paper_cmd = app.add_subcommand("paper", "reproduce the paper's experiments on rendered data (Markdown table)");
-  paper_cmd->add_option("--seed", paper_seed, "noise seed")->capture_default_str();
+  PaperArgs pa;
+  auto* paper_cmd = app.add_subcommand("paper", "reproduce the paper's experiments on rendered data, with the true and "
+                                                "with calibrated camera matrices (Markdown table)");
+  paper_cmd->add_option("--seed", pa.first_seed, "first noise seed")->capture_default_str();
+  paper_cmd->add_option("--seeds", pa.seeds, "number of seeds (one calibration and one noise draw each)")->capture_default_str();
+  paper_cmd->add_option("--sigma", pa.sigma_px, "pixel noise on the calibration plate and the §4.1 points")->capture_default_str();
+  paper_cmd->add_option("--threads", pa.threads, "worker threads (0: one per core)")->capture_default_str();
   CalibrateArgs ca;
   auto* cal_cmd = app.add_subcommand("calibrate", "stereo calibration: chessboard pairs (OpenCV) or 3-D/2-D points (DLT)");
   cal_cmd->add_option("--left", ca.left, "left chessboard images");
@@ -320,7 +324,7 @@ int main(int argc, char** argv) {
     if (*ex_cmd) return example(dir, rig, seed);
     if (*int_cmd) return model_tool::run_interactive(iopt);
     if (*cal_cmd) return calibrate(ca);
-    if (*paper_cmd) return paper(paper_seed);
+    if (*paper_cmd) return paper(pa);
   } catch (const std::exception& e) {
     std::cerr << "model: " << e.what() << "\n";
     return 1;

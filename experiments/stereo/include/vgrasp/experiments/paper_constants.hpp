@@ -87,4 +87,13 @@ std::pair<Mat34, Mat34> rig_8mm_m();
 std::vector<Vec3> calibration_plate_points_m(int positions = 11, double plate_step_m = 0.010,
                                              double grid_step_m = 0.015);
 
+/// The same apparatus placed for any rig (P_L, P_R in metres): centred on that
+/// rig's optical-axes crossing moved along world y to the image centre row.
+/// `offset_steps` shifts every point by (x, y in grid steps, z in plate steps):
+/// (0.5, 0.5, 0.5) gives a second set of as many points lying between the
+/// calibration points, for checking a calibration on points it was not fitted to.
+std::vector<Vec3> plate_points_for_rig_m(const Mat34& P_L, const Mat34& P_R, int positions = 11,
+                                         double plate_step_m = 0.010, double grid_step_m = 0.015,
+                                         const Vec3& offset_steps = Vec3::Zero());
+
 }  // namespace vgrasp::stereo::paper
