@@ -262,9 +262,11 @@ int calibrate(const CalibrateArgs& a) {
       }
     const StereoChessboardResult r = calibrate_stereo_chessboard(imgs[0], imgs[1], opt);
     if (!r.ok) throw std::runtime_error(r.error);
+    // Lengths come out in the unit of --square (metres; 1 when the square's size is unknown).
     std::cout << fmt::format("{} pairs used; left rms {:.3f} px, right rms {:.3f} px, stereo rms {:.3f} px; baseline "
-                             "{:.2f} mm\n",
-                             r.pairs_used, r.left.rms_px, r.right.rms_px, r.rms_px, 1e3 * r.t_RL_m.norm());
+                             "{:.4g} m ({:.3f} squares)\n",
+                             r.pairs_used, r.left.rms_px, r.right.rms_px, r.rms_px, r.t_RL_m.norm(),
+                             r.t_RL_m.norm() / a.square_m);
     io::save_stereo_calibration(a.output, r.rig, std::make_pair(r.R_RL, r.t_RL_m));
   }
   std::cout << "wrote " << a.output << "\n";

@@ -67,7 +67,8 @@ if(NOT VGRASP_COMMON_ONLY)
     PASS_REGULAR_EXPRESSION "detect: 9 frames: FOUND [1-9]")
   vgrasp_add_test(SOURCE ${CMAKE_CURRENT_SOURCE_DIR}/tools/model_tool_test.cpp
     DEPS vgrasp::io vgrasp::stereo_experiments nlohmann_json::nlohmann_json LABELS integration TIMEOUT 120)
-  target_compile_definitions(model_tool_test PRIVATE VGRASP_MODEL_BIN="$<TARGET_FILE:model>")
+  target_compile_definitions(model_tool_test PRIVATE VGRASP_MODEL_BIN="$<TARGET_FILE:model>"
+    VGRASP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(model_tool_test model)
   # The example that ships with the repository, in one line (README).
   add_test(NAME model_shipped_example

@@ -1,8 +1,11 @@
 // The model tool end to end: `model example` renders a data set, `model run`
 // models it and writes scene.json, scene.gltf, overlays and the view; broken
-// inputs give the documented exit codes with the rest of the scene written.
+// inputs give the documented exit codes with the rest of the scene written;
+// `model calibrate` from chessboard photos and from plate points.
 #include <sys/wait.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -103,6 +106,55 @@ TEST_F(ModelTool, CalibrateFromPlatePointsWritesTheRigFile) {
   std::ofstream(dir_ / "bad.csv") << "L, 1, 2, 3, 4\n";
   EXPECT_EQ(run("calibrate --points " + (dir_ / "bad.csv").string() + " -o " + (dir_ / "d.yaml").string(), &out), 1);
   EXPECT_THAT(out, HasSubstr("bad.csv:1: expected 'L|R, x, y, z, u, v'"));
+}
+
+// A real stereo pair: OpenCV's sample chessboard photos (opencv-doc, which scripts/setup
+// installs). The rig is calibrated through the command line with the square as the unit,
+// then the shipped operator script models the board in pair 01 as the rectangle of its
+// extreme inner corners: 8 × 5 squares, flat, square-cornered. Bounds: at 15 squares
+// from a 3.3-square baseline (f ≈ 535 px) 0.1 px of disparity is 0.013 squares of depth,
+// and the corners' lines come from JPEG edges good to about 0.3 px: 0.04 squares per
+// corner, so sides within 0.1 and 0.08 squares, planarity rms within 0.06 squares,
+// right angles within 2°.
+TEST_F(ModelTool, CalibratesARealStereoPairAndModelsTheBoardInSquares) {
+  const fs::path data = "/usr/share/doc/opencv-doc/examples/data";
+  if (!fs::exists(data / "left01.jpg")) GTEST_SKIP() << "OpenCV's sample photos are missing: scripts/setup installs opencv-doc";
+  std::vector<std::string> left, right;
+  for (const auto& e : fs::directory_iterator(data)) {
+    const std::string n = e.path().filename().string();
+    if (n.size() == 10 && n.ends_with(".jpg") && n.rfind("left", 0) == 0) left.push_back(e.path().string());
+    if (n.size() == 11 && n.ends_with(".jpg") && n.rfind("right", 0) == 0) right.push_back(e.path().string());
+  }
+  std::sort(left.begin(), left.end());
+  std::sort(right.begin(), right.end());
+  ASSERT_EQ(left.size(), right.size());
+  std::string args = "calibrate --board 9x6 --square 1 -o " + (dir_ / "rig.yaml").string() + " --left";
+  for (const auto& f : left) args += " " + f;
+  args += " --right";
+  for (const auto& f : right) args += " " + f;
+  std::string out;
+  ASSERT_EQ(run(args, &out), 0) << out;
+  EXPECT_THAT(out, HasSubstr(std::to_string(left.size()) + " pairs used"));
+  const stereo::StereoRig rig = io::load_stereo_calibration((dir_ / "rig.yaml").string());
+  ASSERT_TRUE(rig.left.intrinsics && rig.right.intrinsics);
+  for (const auto* c : {&*rig.left.intrinsics, &*rig.right.intrinsics}) {
+    EXPECT_NEAR(c->distortion[0], -0.29, 0.03);  // the sample lens's strong barrel distortion
+    EXPECT_NEAR(c->fx, 535, 10);
+  }
+
+  ASSERT_EQ(run("run " VGRASP_SOURCE_DIR "/examples/stereo/opencv_board.yaml --calibration " + (dir_ / "rig.yaml").string() +
+                    " --out " + (dir_ / "out").string(),
+                &out),
+            0)
+      << out;
+  const auto j = scene(dir_ / "out");
+  ASSERT_EQ(j["objects_ok"], 1) << out;
+  const auto& board = j["objects"][0]["primitives"][0];
+  EXPECT_EQ(board["kind"], "rectangle");
+  EXPECT_NEAR(board["dimensions_m"]["width"].get<double>(), 8.0, 0.1);
+  EXPECT_NEAR(board["dimensions_m"]["height"].get<double>(), 5.0, 0.08);
+  EXPECT_LT(board["residuals"]["planarity_rms_m"].get<double>(), 0.06);
+  EXPECT_LT(board["residuals"]["orthogonality_rad"].get<double>(), 2 * M_PI / 180);
 }
 
 }  // namespace
