@@ -233,7 +233,8 @@ void save_gltf(const std::string& path, const std::string& scene_name, const std
     }
     model.nodes[static_cast<size_t>(it->second)].children.push_back(node_index);
   }
-  model.buffers.push_back(buffer);
+  // glTF requires byteLength ≥ 1: a scene without a mesh has no buffer at all.
+  if (!buffer.data.empty()) model.buffers.push_back(buffer);
   model.scenes.push_back(scene);
   model.defaultScene = 0;
   const bool binary = path.size() > 4 && path.substr(path.size() - 4) == ".glb";

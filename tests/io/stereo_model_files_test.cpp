@@ -176,5 +176,22 @@ TEST_F(ModelFiles, SceneJsonAndGltfDescribeTheModel) {
   }
 }
 
+// A scene with nothing modelled still writes a valid glTF: no zero-length buffer
+// (the schema's buffer.byteLength minimum is 1), and it loads.
+TEST_F(ModelFiles, AnEmptySceneWritesAValidGltf) {
+  save_gltf(path("empty.gltf"), "empty", {});
+  std::ifstream f(path("empty.gltf"));
+  const nlohmann::json j = nlohmann::json::parse(f);
+  EXPECT_EQ(j["asset"]["version"], "2.0");
+  if (j.contains("buffers")) {
+    for (const auto& b : j["buffers"]) EXPECT_GE(b["byteLength"].get<long>(), 1) << b.dump();
+  }
+  tinygltf::TinyGLTF loader;
+  tinygltf::Model model;
+  std::string err, warn;
+  EXPECT_TRUE(loader.LoadASCIIFromFile(&model, &err, &warn, path("empty.gltf"))) << err;
+  EXPECT_TRUE(model.meshes.empty());
+}
+
 }  // namespace
 }  // namespace vgrasp::io

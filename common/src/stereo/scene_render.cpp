@@ -36,41 +36,44 @@ struct MeshBuilder {
     quad(v[0], v[4], v[6], v[2]);  // −x
     quad(v[1], v[3], v[7], v[5]);  // +x
   }
-  // Frustum along local z from z0 (radius r0) to z1 (radius r1), capped.
+  // Frustum along local z from z0 (radius r0) to z1 (radius r1), capped; r1 = 0 is a
+  // cone with one apex vertex.
   void frustum(const Pose& X, double r0, double r1, double z0, double z1, int n) {
     std::vector<int> lo(n), hi(n);
+    const int apex = r1 > 0 ? -1 : add(X * Vec3(0, 0, z1));
     for (int k = 0; k < n; ++k) {
       const double a = 2 * M_PI * k / n, c = std::cos(a), s = std::sin(a);
       lo[k] = add(X * Vec3(r0 * c, r0 * s, z0));
-      hi[k] = add(X * Vec3(r1 * c, r1 * s, z1));
+      hi[k] = r1 > 0 ? add(X * Vec3(r1 * c, r1 * s, z1)) : apex;
     }
+    const int cb = add(X * Vec3(0, 0, z0)), ct = r1 > 0 ? add(X * Vec3(0, 0, z1)) : -1;
     for (int k = 0; k < n; ++k) {
       const int j = (k + 1) % n;
       if (r1 > 0) quad(lo[k], lo[j], hi[j], hi[k]);
-      else tri(lo[k], lo[j], hi[k]);
-    }
-    const int cb = add(X * Vec3(0, 0, z0)), ct = add(X * Vec3(0, 0, z1));
-    for (int k = 0; k < n; ++k) {
-      const int j = (k + 1) % n;
+      else tri(lo[k], lo[j], apex);
       tri(cb, lo[j], lo[k]);
       if (r1 > 0) tri(ct, hi[k], hi[j]);
     }
   }
+  // UV sphere: one vertex at each pole with a triangle fan, quads between the rings
+  // (no zero-area triangles at the poles).
   void sphere(const Pose& X, double r, int n) {
     const int rings = std::max(4, n / 2);
+    const int north = add(X * Vec3(0, 0, r)), south = add(X * Vec3(0, 0, -r));
     std::vector<std::vector<int>> idx(rings + 1, std::vector<int>(n));
-    for (int i = 0; i <= rings; ++i) {
+    for (int i = 1; i < rings; ++i) {
       const double th = M_PI * i / rings;
       for (int k = 0; k < n; ++k) {
         const double ph = 2 * M_PI * k / n;
         idx[i][k] = add(X * Vec3(r * std::sin(th) * std::cos(ph), r * std::sin(th) * std::sin(ph), r * std::cos(th)));
       }
     }
-    for (int i = 0; i < rings; ++i)
-      for (int k = 0; k < n; ++k) {
-        const int j = (k + 1) % n;
-        quad(idx[i][k], idx[i + 1][k], idx[i + 1][j], idx[i][j]);
-      }
+    for (int k = 0; k < n; ++k) {
+      const int j = (k + 1) % n;
+      tri(north, idx[1][k], idx[1][j]);
+      tri(south, idx[rings - 1][j], idx[rings - 1][k]);
+      for (int i = 1; i + 1 < rings; ++i) quad(idx[i][k], idx[i + 1][k], idx[i + 1][j], idx[i][j]);
+    }
   }
 };
 
@@ -129,8 +132,7 @@ TriangleMesh mesh_of(const Primitive& p, int segments) {
           const double w = 0.5 * g.width_m, h = 0.5 * g.height_m;
           const int a = b.add(g.X_WO * Vec3(-w, -h, 0)), c = b.add(g.X_WO * Vec3(w, -h, 0)),
                     d = b.add(g.X_WO * Vec3(w, h, 0)), e = b.add(g.X_WO * Vec3(-w, h, 0));
-          b.quad(a, c, d, e);
-          b.quad(a, e, d, c);  // back side
+          b.quad(a, c, d, e);  // one face, normal +z of the rectangle; viewers draw both sides
         }
       },
       p.geometry);

@@ -3,6 +3,7 @@
 // size and pose, the multi-view registration (Cayley and SVD), the merged
 // scene, and failures that name the object and rectangle while the rest of
 // the scene is still produced.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -278,6 +279,57 @@ TEST(SceneRender, MeshesAreClosedAndTheViewShowsThem) {
   const cv::Vec3b centre_px = img.at<cv::Vec3b>(cvRound(c.y()), cvRound(c.x()));
   const cv::Vec3b corner_px = img.at<cv::Vec3b>(2, 2);
   EXPECT_NE(centre_px, corner_px);  // box colour vs background
+}
+
+// Every kind of primitive tessellates without zero-area triangles (degenerate
+// triangles break normals in viewers), closed solids are closed, and a rectangle is
+// one face rather than two coincident opposite ones (z-fighting).
+TEST(SceneRender, MeshesHaveNoDegenerateTrianglesAndRectanglesOneFace) {
+  Pose X = Pose::Identity();
+  X.linear() = Eigen::AngleAxisd(0.4, Vec3(1, 2, 3).normalized()).toRotationMatrix();
+  X.translation() = Vec3(0.1, -0.05, 0.4);
+  Cuboid box;
+  box.X_WO = X;
+  box.size_m = Vec3(0.03, 0.02, 0.01);
+  Sphere ball;
+  ball.X_WO = X;
+  ball.radius_m = 0.02;
+  Cylinder can;
+  can.X_WO = X;
+  can.radius_m = 0.01;
+  can.height_m = 0.03;
+  Cone cone;
+  cone.X_WO = X;
+  cone.base_radius_m = 0.015;
+  cone.height_m = 0.02;
+  Pyramid pyr;
+  pyr.base_W = {X * Vec3(0, 0, 0), X * Vec3(0.02, 0, 0), X * Vec3(0.02, 0.02, 0), X * Vec3(0, 0.02, 0)};
+  pyr.apex_W = X * Vec3(0.01, 0.01, 0.03);
+  PlanarRect rect;
+  rect.X_WO = X;
+  rect.width_m = 0.8;
+  rect.height_m = 2.0;
+  const std::vector<Primitive> prims = {{"box", box, {}, {}},   {"ball", ball, {}, {}}, {"can", can, {}, {}},
+                                        {"cone", cone, {}, {}}, {"pyr", pyr, {}, {}},   {"door", rect, {}, {}}};
+  for (const Primitive& p : prims) {
+    const TriangleMesh m = mesh_of(p, 24);
+    ASSERT_FALSE(m.triangles.empty()) << p.name;
+    std::map<std::pair<int, int>, int> edges;
+    for (const auto& t : m.triangles) {
+      const Vec3 &a = m.vertices_W[t[0]], &b = m.vertices_W[t[1]], &c = m.vertices_W[t[2]];
+      const double longest = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
+      EXPECT_GT((b - a).cross(c - a).norm(), 1e-6 * longest * longest) << p.name << ": zero-area triangle";
+      for (int k = 0; k < 3; ++k) ++edges[{t[k], t[(k + 1) % 3]}];
+    }
+    if (p.name == "door") {
+      EXPECT_EQ(m.triangles.size(), 2u);
+      continue;
+    }
+    for (const auto& [e, n] : edges) {  // closed and consistently oriented
+      EXPECT_EQ(n, 1) << p.name;
+      EXPECT_EQ(edges.count({e.second, e.first}), 1u) << p.name;
+    }
+  }
 }
 
 }  // namespace

@@ -23,8 +23,9 @@ struct TriangleMesh {
   std::array<double, 3> rgb{0.8, 0.8, 0.8};     ///< linear 0..1
 };
 
-/// Closed (watertight, outward-facing) meshes of a primitive; rectangles are
-/// two-sided quads. `segments` sets the tessellation of round shapes.
+/// Closed (watertight, outward-facing) meshes of a primitive, without
+/// zero-area triangles; a rectangle is one quad (its +z side outward; glTF
+/// materials are double-sided and render_view draws both sides). `segments` sets the tessellation of round shapes.
 TriangleMesh mesh_of(const Primitive& p, int segments = 32);
 
 /// Every ok object's primitives as meshes, coloured by object.
