@@ -125,12 +125,17 @@ int run(const std::string& script_path, const std::string& out_dir, const std::s
                              scene.objects.size(), scene.views.size());
     for (const ObjectResult& o : scene.objects)
       std::cout << fmt::format("  {:<10} {:<9} {}\n", o.name, to_string(o.type), o.ok ? dims_text(o) : "FAILED: " + o.error);
-    for (const ViewResult& v : scene.views)
+    for (const ViewResult& v : scene.views) {
       if (v.registration && v.ok)
-        std::cout << fmt::format("  view '{}' registered to the previous one by {}{} from {} points: residual rms {:.3f} mm, max {:.3f} mm\n",
-                                 v.name, v.registration->method == RegistrationMethod::kCayley ? "Cayley" : "SVD",
+        std::cout << fmt::format("  view '{}' registered to '{}' by {}{} from {} points: residual rms {:.3f} mm, max {:.3f} mm\n",
+                                 v.name, v.registered_to, v.registration->method == RegistrationMethod::kCayley ? "Cayley" : "SVD",
                                  v.registration->fell_back ? " (Cayley singular, fell back)" : "",
                                  v.common_points.size(), 1e3 * v.registration->rms_m, 1e3 * v.registration->max_m);
+      if (v.adjustment && v.ok)
+        std::cout << fmt::format("  view '{}' after the joint adjustment of all views: {} points, rms {:.3f} mm, max {:.3f} mm "
+                                 "from their scene positions\n",
+                                 v.name, v.adjustment->points.size(), 1e3 * v.adjustment->rms_m, 1e3 * v.adjustment->max_m);
+    }
     for (const SizeCheckResult& c : scene.size_checks)
       if (c.ok)
         std::cout << fmt::format("  known size {}.{}: {:.3f} mm measured, {:.3f} mm known, error {:+.3f} mm ({:+.3f} %)\n",

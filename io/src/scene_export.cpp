@@ -67,6 +67,7 @@ json scene_to_json(const Scene& s, const StereoRig& rig) {
     if (v.registration) {
       const RegistrationResult& r = *v.registration;
       jv["registration"] = {{"method", r.method == RegistrationMethod::kCayley ? "cayley" : "svd"},
+                            {"to_view", v.registered_to},
                             {"fell_back_to_svd", r.fell_back},
                             {"note", r.reason},
                             {"common_points", v.common_points},
@@ -74,6 +75,11 @@ json scene_to_json(const Scene& s, const StereoRig& rig) {
                             {"residual_max_m", r.max_m},
                             {"residuals_m", r.residuals_m}};
     }
+    if (v.adjustment)
+      jv["joint_adjustment"] = {{"points", v.adjustment->points},
+                                {"residual_rms_m", v.adjustment->rms_m},
+                                {"residual_max_m", v.adjustment->max_m},
+                                {"residuals_m", v.adjustment->residuals_m}};
     views.push_back(jv);
   }
   j["views"] = views;

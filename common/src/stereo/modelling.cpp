@@ -593,52 +593,95 @@ Scene build_scene(const OperatorScript& script, const std::vector<ViewImages>& i
     scene.local_objects[it->second].push_back(std::move(r));
   }
 
-  // 2. Views into the scene frame: view k registered to view k − 1 from the
-  //    points of the objects both measured (same object and point names).
+  // 2. Views into the scene frame. Each view's shared points are named
+  //    "object/point" (objects measured in both views, same point names). View k
+  //    is first registered (Cayley or SVD, as the script says) to the placed view
+  //    it shares most points with, preferring the previous one on a tie; then all
+  //    placed views are adjusted together over every shared point.
   scene.views.resize(nv);
-  for (size_t k = 0; k < nv; ++k) {
-    ViewResult& v = scene.views[k];
-    v.name = script.views[k].name;
-    if (k == 0) {
-      v.ok = true;
-      continue;
-    }
-    if (!scene.views[k - 1].ok) {
-      v.error = "view '" + v.name + "': previous view '" + scene.views[k - 1].name + "' is not placed";
-      scene.errors.push_back(v.error);
-      continue;
-    }
-    std::vector<Vec3> p_prev, p_this;
-    for (const ObjectResult& o : scene.local_objects[k]) {
-      if (!o.ok) continue;
-      const ObjectResult* q = find_object(scene.local_objects[k - 1], o.name);
-      if (!q || !q->ok) continue;
-      for (const MeasuredPoint& m : o.points)
-        if (const MeasuredPoint* n = find_point(*q, m.name)) {
-          p_prev.push_back(n->p_W);
-          p_this.push_back(m.p_W);
-          v.common_points.push_back(o.name + "/" + m.name);
+  std::vector<std::map<std::string, Vec3>> named(nv);
+  for (size_t k = 0; k < nv; ++k)
+    for (const ObjectResult& o : scene.local_objects[k])
+      if (o.ok)
+        for (const MeasuredPoint& m : o.points) named[k].emplace(o.name + "/" + m.name, m.p_W);
+  for (size_t k = 0; k < nv; ++k) scene.views[k].name = script.views[k].name;
+  if (nv > 0) scene.views[0].ok = true;
+  auto shared = [&](size_t a, size_t b) {
+    std::vector<std::string> names;
+    for (const auto& [n, p] : named[a])
+      if (named[b].count(n)) names.push_back(n);
+    return names;
+  };
+  // Placing views in order of their index; a view that shares too little with every
+  // placed view is retried after the others (it may share with a later one).
+  std::vector<bool> placed(nv, false);
+  if (nv > 0) placed[0] = true;
+  for (bool progress = true; progress;) {
+    progress = false;
+    for (size_t k = 1; k < nv; ++k) {
+      if (placed[k]) continue;
+      std::optional<size_t> best;
+      std::vector<std::string> best_names;
+      for (size_t j = 0; j < nv; ++j) {
+        if (!placed[j] || j == k) continue;
+        auto names = shared(k, j);
+        if (!best || names.size() > best_names.size() || (names.size() == best_names.size() && j + 1 == k)) {
+          best = j;
+          best_names = std::move(names);
         }
-    }
-    if (p_prev.size() < 3) {
-      v.error = "view '" + v.name + "': " + std::to_string(p_prev.size()) +
-                " points in common with view '" + scene.views[k - 1].name +
-                "' (objects measured in both, same point names); expected at least 3";
-      scene.errors.push_back(v.error);
-      continue;
-    }
-    RegistrationResult reg = script.registration == RegistrationChoice::kCayley
-                                 ? register_cayley(p_prev, p_this, options.cayley)
-                                 : register_svd(p_prev, p_this);
-    if (!reg.ok) {
-      v.error = "view '" + v.name + "': registration failed: " + reg.reason;
-      scene.errors.push_back(v.error);
+      }
+      if (!best || best_names.size() < 3) continue;
+      std::vector<Vec3> p_to, p_this;
+      for (const std::string& n : best_names) {
+        p_to.push_back(named[*best].at(n));
+        p_this.push_back(named[k].at(n));
+      }
+      ViewResult& v = scene.views[k];
+      RegistrationResult reg = script.registration == RegistrationChoice::kCayley
+                                   ? register_cayley(p_to, p_this, options.cayley)
+                                   : register_svd(p_to, p_this);
+      v.registered_to = scene.views[*best].name;
+      v.common_points = best_names;
+      if (!reg.ok) {
+        v.error = "view '" + v.name + "': registration to view '" + v.registered_to + "' failed: " + reg.reason;
+        v.registration = std::move(reg);
+        continue;
+      }
+      v.X_scene_view = scene.views[*best].X_scene_view * reg.X_AB;
       v.registration = std::move(reg);
-      continue;
+      v.ok = true;
+      v.error.clear();
+      placed[k] = true;
+      progress = true;
     }
-    v.X_scene_view = scene.views[k - 1].X_scene_view * reg.X_AB;
-    v.registration = std::move(reg);
-    v.ok = true;
+  }
+  for (size_t k = 1; k < nv; ++k) {
+    ViewResult& v = scene.views[k];
+    if (v.ok) continue;
+    if (v.error.empty()) {
+      size_t most = 0;
+      std::string with;
+      for (size_t j = 0; j < nv; ++j)
+        if (placed[j] && shared(k, j).size() >= most) {
+          most = shared(k, j).size();
+          with = scene.views[j].name;
+        }
+      v.error = "view '" + v.name + "': " + std::to_string(most) + " points in common with " +
+                (with.empty() ? std::string("any placed view") : "view '" + with + "', the most of any placed view") +
+                " (objects measured in both, same point names); expected at least 3";
+    }
+    scene.errors.push_back(v.error);
+  }
+  if (options.joint_adjustment && std::count(placed.begin(), placed.end(), true) >= 2) {
+    std::vector<Pose> initial(nv, Pose::Identity());
+    for (size_t k = 0; k < nv; ++k) initial[k] = scene.views[k].X_scene_view;
+    const JointRegistration j = register_jointly(named, initial, placed);
+    for (size_t k = 0; k < nv; ++k) {
+      if (!placed[k]) continue;
+      ViewResult& v = scene.views[k];
+      v.X_scene_view = j.X_0v[k];
+      v.adjustment = ViewAdjustment{j.names[k], j.residuals_m[k], j.rms_m[k], j.max_m[k]};
+    }
   }
 
   // 3. Merge: one object per name in the scene frame. Point-based objects

@@ -1,5 +1,6 @@
 #include "vgrasp/stereo/registration.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -136,6 +137,117 @@ RegistrationResult register_cayley(const std::vector<Vec3>& p_A, const std::vect
 std::vector<Pose> chain_viewpoints(const std::vector<Pose>& X_prev_next) {
   std::vector<Pose> out{Pose::Identity()};
   for (const Pose& X : X_prev_next) out.push_back(out.back() * X);
+  return out;
+}
+
+JointRegistration register_jointly(const std::vector<std::map<std::string, Vec3>>& points,
+                                   const std::vector<Pose>& initial, const std::vector<bool>& use,
+                                   int max_iterations, double tolerance_m2) {
+  const size_t nv = points.size();
+  if (initial.size() != nv || use.size() != nv)
+    throw std::invalid_argument("register_jointly: " + std::to_string(nv) + " views of points but " +
+                                std::to_string(initial.size()) + " initial poses and " + std::to_string(use.size()) +
+                                " use flags");
+  JointRegistration out;
+  out.X_0v = initial;
+  if (nv > 0) out.X_0v[0] = Pose::Identity();
+  // Names seen by at least two used views.
+  std::map<std::string, int> seen;
+  for (size_t v = 0; v < nv; ++v)
+    if (use[v])
+      for (const auto& [name, p] : points[v]) ++seen[name];
+  std::map<std::string, Vec3> q;
+  auto scene_points = [&] {
+    std::map<std::string, std::pair<Vec3, int>> sum;
+    for (size_t v = 0; v < nv; ++v)
+      if (use[v])
+        for (const auto& [name, p] : points[v])
+          if (seen[name] >= 2) {
+            auto& [s, n] = sum.try_emplace(name, Vec3::Zero(), 0).first->second;
+            s += out.X_0v[v] * p;
+            ++n;
+          }
+    q.clear();
+    for (const auto& [name, sn] : sum) q[name] = sn.first / sn.second;
+  };
+  auto cost = [&] {
+    double c = 0;
+    for (size_t v = 0; v < nv; ++v)
+      if (use[v])
+        for (const auto& [name, p] : points[v])
+          if (auto it = q.find(name); it != q.end()) c += (out.X_0v[v] * p - it->second).squaredNorm();
+    return c;
+  };
+  scene_points();
+  out.cost_initial_m2 = out.cost_m2 = cost();
+  // Gauss–Newton over the poses of views 1… (left perturbations X ← exp(ω)·X + δt) and
+  // the scene points together: residual X_v·p − q, ∂/∂ω = −[X_v·p]×, ∂/∂t = I, ∂/∂q = −I.
+  std::vector<int> pose_col(nv, -1);
+  int cols = 0;
+  for (size_t v = 1; v < nv; ++v)
+    if (use[v]) pose_col[v] = (cols += 6) - 6;
+  std::map<std::string, int> point_col;
+  for (const auto& [name, p] : q) point_col[name] = (cols += 3) - 3;
+  for (out.iterations = 0; out.iterations < max_iterations && cols > 0; ++out.iterations) {
+    Eigen::MatrixXd H = Eigen::MatrixXd::Zero(cols, cols);
+    Eigen::VectorXd g = Eigen::VectorXd::Zero(cols);
+    for (size_t v = 0; v < nv; ++v) {
+      if (!use[v]) continue;
+      for (const auto& [name, p] : points[v]) {
+        auto it = q.find(name);
+        if (it == q.end()) continue;
+        const Vec3 y = out.X_0v[v] * p;
+        const Vec3 r = y - it->second;
+        Eigen::Matrix<double, 3, Eigen::Dynamic> J = Eigen::Matrix<double, 3, Eigen::Dynamic>::Zero(3, cols);
+        if (pose_col[v] >= 0) {
+          J.block<3, 3>(0, pose_col[v]) = -skew(y);
+          J.block<3, 3>(0, pose_col[v] + 3) = Mat3::Identity();
+        }
+        J.block<3, 3>(0, point_col[name]) = -Mat3::Identity();
+        H.noalias() += J.transpose() * J;
+        g.noalias() += J.transpose() * r;
+      }
+    }
+    const Eigen::VectorXd dx = H.ldlt().solve(-g);
+    if (!dx.allFinite()) break;
+    const std::vector<Pose> X_before = out.X_0v;
+    const std::map<std::string, Vec3> q_before = q;
+    for (size_t v = 1; v < nv; ++v) {
+      if (pose_col[v] < 0) continue;
+      const Vec3 w = dx.segment<3>(pose_col[v]), dt = dx.segment<3>(pose_col[v] + 3);
+      Pose D = Pose::Identity();
+      if (w.norm() > 0) D.linear() = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix();
+      out.X_0v[v] = D * out.X_0v[v];
+      out.X_0v[v].translation() += dt;
+    }
+    for (auto& [name, p] : q) p += dx.segment<3>(point_col[name]);
+    const double c = cost();
+    if (c > out.cost_m2) {  // no descent: keep the previous estimate
+      out.X_0v = X_before;
+      q = q_before;
+      break;
+    }
+    const double gain = out.cost_m2 - c;
+    out.cost_m2 = c;
+    if (dx.norm() < 1e-12 || gain <= tolerance_m2) break;
+  }
+  out.names.resize(nv);
+  out.residuals_m.resize(nv);
+  out.rms_m.assign(nv, 0);
+  out.max_m.assign(nv, 0);
+  for (size_t v = 0; v < nv; ++v) {
+    if (!use[v]) continue;
+    double ss = 0;
+    for (const auto& [name, p] : points[v])
+      if (auto it = q.find(name); it != q.end()) {
+        const double e = (out.X_0v[v] * p - it->second).norm();
+        out.names[v].push_back(name);
+        out.residuals_m[v].push_back(e);
+        ss += e * e;
+        out.max_m[v] = std::max(out.max_m[v], e);
+      }
+    if (!out.residuals_m[v].empty()) out.rms_m[v] = std::sqrt(ss / out.residuals_m[v].size());
+  }
   return out;
 }
 

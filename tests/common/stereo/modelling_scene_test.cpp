@@ -190,7 +190,7 @@ TEST(ModellingSceneErrors, UnknownViewAndShapeMismatchAreReported) {
   EXPECT_NE(find(s, "can")->error.find("expected 0 vertices and 2 ellipses"), std::string::npos);
 }
 
-TEST(ModellingScene, ThreeViewpointsChainIntoTheFirstOnesFrame) {
+TEST(ModellingScene, ThreeViewpointsAreAdjustedIntoTheFirstOnesFrame) {
   ExampleOptions opt;
   opt.view2_rotation_rad = 40.0 * M_PI / 180;
   opt.view3_rotation_rad = 76.4 * M_PI / 180;
@@ -200,12 +200,46 @@ TEST(ModellingScene, ThreeViewpointsChainIntoTheFirstOnesFrame) {
   ASSERT_TRUE(s.errors.empty()) << s.errors.front();
   ASSERT_TRUE(s.views[2].ok) << s.views[2].error;
   EXPECT_LT((s.views[2].X_scene_view.translation() - ex.truth.X_W_view3.translation()).norm(), 1e-3);
-  // Two registrations in the chain: their errors add up (≈ 0.3° each from 7 points over ~4 cm).
-  EXPECT_LT(rotation_angle_between(s.views[2].X_scene_view, ex.truth.X_W_view3), 0.6 * M_PI / 180);
+  // Registered to view 2, then adjusted with all three views over every shared point:
+  // held to one registration's error (≈ 0.3° from 7 points over ~4 cm), not two chained.
+  EXPECT_LT(rotation_angle_between(s.views[2].X_scene_view, ex.truth.X_W_view3), 0.3 * M_PI / 180);
+  ASSERT_TRUE(s.views[2].adjustment);
   const ObjectResult* box = find(s, "box");
   EXPECT_EQ(box->seen_in_views.size(), 3u);
   EXPECT_LT((box->primitives[0].X_WO().translation() - ex.truth.box.X_WO.translation()).norm(), 0.6e-3);
   for (const auto& c : s.size_checks) EXPECT_LT(std::abs(c.error_m), 0.6e-3) << c.known.object << "." << c.known.dimension;
+}
+
+// A view that shares nothing with the one before it but enough with an earlier
+// one is registered to that one (a chain of consecutive views would lose it), and
+// the joint adjustment reports every placed view's residuals.
+TEST(ModellingScene, AViewSharingPointsOnlyWithAnEarlierViewIsPlaced) {
+  ExampleOptions opt;
+  opt.view2_rotation_rad = 40.0 * M_PI / 180;
+  opt.view3_rotation_rad = 76.4 * M_PI / 180;
+  ExampleScene ex = make_example_scene(opt);
+  const std::string v2 = ex.script.views[1].name, v3 = ex.script.views[2].name;
+  // View 2 measures only the box, view 3 only the ball and the can.
+  std::erase_if(ex.script.objects, [&](const ObjectSpec& o) {
+    return (o.view == v2 && o.name != "box") || (o.view == v3 && o.name == "box");
+  });
+  const Scene s = build_scene(ex.script, ex.images, ex.rig);
+  ASSERT_TRUE(s.errors.empty()) << s.errors.front();
+  ASSERT_TRUE(s.views[2].ok) << s.views[2].error;
+  EXPECT_EQ(s.views[2].registered_to, ex.script.views[0].name);
+  EXPECT_EQ(s.views[1].registered_to, ex.script.views[0].name);
+  EXPECT_LT((s.views[2].X_scene_view.translation() - ex.truth.X_W_view3.translation()).norm(), 1e-3);
+  EXPECT_LT(rotation_angle_between(s.views[2].X_scene_view, ex.truth.X_W_view3), 0.6 * M_PI / 180);
+  for (size_t k = 0; k < 3; ++k) {
+    ASSERT_TRUE(s.views[k].adjustment) << k;
+    EXPECT_GE(s.views[k].adjustment->points.size(), 3u) << k;
+    EXPECT_LT(s.views[k].adjustment->max_m, 0.5e-3) << k;
+  }
+  // Without the earlier view's shared objects the view cannot be placed, and says so.
+  std::erase_if(ex.script.objects, [&](const ObjectSpec& o) { return o.view == ex.script.views[0].name && o.name != "box"; });
+  const Scene t = build_scene(ex.script, ex.images, ex.rig);
+  EXPECT_FALSE(t.views[2].ok);
+  EXPECT_NE(t.views[2].error.find("expected at least 3"), std::string::npos) << t.views[2].error;
 }
 
 TEST(ModellingScene, SvdRegistrationAgreesWithCayleyOnTheExample) {

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -145,6 +146,81 @@ TEST(Registration, CollinearPointsAreReportedAndBadInputThrows) {
   EXPECT_FALSE(r.ok);
   EXPECT_NE(r.reason.find("collinear"), std::string::npos);
   EXPECT_THROW(register_cayley(line, {{0, 0, 0}}), std::invalid_argument);
+}
+
+// Joint registration over a ring of views: 8 viewpoints 45° apart around an object of
+// 12 points, each view measuring the points with 0.3 mm of noise and seeing only the
+// 7 points on its side, so view k shares points with its neighbours (and view 7 with
+// view 0: the loop closes). Chained pairwise registrations accumulate error along the
+// ring; the joint adjustment spreads it, ends at a lower sum of squares, and its
+// result is a fixed point (each pose is Kabsch of its points to the adjusted scene).
+TEST(Registration, JointAdjustmentBeatsTheChainAroundARing) {
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> noise(0, 0.3e-3);
+  constexpr int kViews = 8, kTrials = 20;
+  std::vector<Vec3> object;
+  for (int i = 0; i < 12; ++i) {
+    const double a = 2 * M_PI * i / 12;
+    object.emplace_back(0.06 * std::cos(a), 0.06 * std::sin(a), (i % 3) * 0.02);
+  }
+  double chain_err = 0, joint_err = 0;
+  for (int trial = 0; trial < kTrials; ++trial) {
+    std::vector<Pose> X_0v_true(kViews);
+    std::vector<std::map<std::string, Vec3>> points(kViews);
+    for (int v = 0; v < kViews; ++v) {
+      X_0v_true[v] = Pose::Identity();
+      X_0v_true[v].linear() = Eigen::AngleAxisd(v * M_PI / 4, Vec3::UnitZ()).toRotationMatrix();
+      X_0v_true[v].translation() = Vec3(0.01 * v, -0.005 * v, 0.002 * v);
+      for (int i = 0; i < 12; ++i) {
+        const double a = 2 * M_PI * i / 12 - v * M_PI / 4;  // the point's bearing seen from view v
+        if (std::cos(a) < -0.3) continue;                     // its far side is hidden
+        const Vec3 noisy(noise(rng), noise(rng), noise(rng));
+        points[v]["p" + std::to_string(i)] = X_0v_true[v].inverse() * object[i] + noisy;
+      }
+    }
+    std::vector<Pose> chain(kViews, Pose::Identity());
+    for (int v = 1; v < kViews; ++v) {
+      std::vector<Vec3> a, b;
+      for (const auto& [n, p] : points[v])
+        if (points[v - 1].count(n)) {
+          a.push_back(points[v - 1].at(n));
+          b.push_back(p);
+        }
+      ASSERT_GE(a.size(), 3u);
+      chain[v] = chain[v - 1] * register_svd(a, b).X_AB;
+    }
+    const JointRegistration j = register_jointly(points, chain, std::vector<bool>(kViews, true));
+    EXPECT_LE(j.cost_m2, j.cost_initial_m2);
+    EXPECT_TRUE(j.X_0v[0].isApprox(Pose::Identity()));
+    for (int v = 1; v < kViews; ++v) {
+      chain_err += (chain[v].translation() - X_0v_true[v].translation()).norm() / (kTrials * (kViews - 1));
+      joint_err += (j.X_0v[v].translation() - X_0v_true[v].translation()).norm() / (kTrials * (kViews - 1));
+      EXPECT_EQ(j.names[v].size(), j.residuals_m[v].size());
+      EXPECT_LT(j.max_m[v], 2e-3);
+    }
+    // Fixed point: one more Kabsch step from the adjusted scene moves no pose.
+    const JointRegistration again = register_jointly(points, j.X_0v, std::vector<bool>(kViews, true), 1);
+    for (int v = 1; v < kViews; ++v) EXPECT_LT((again.X_0v[v].matrix() - j.X_0v[v].matrix()).norm(), 1e-7) << v;
+  }
+  EXPECT_LT(joint_err, 0.7 * chain_err) << "joint " << joint_err << " m, chain " << chain_err << " m";
+}
+
+TEST(Registration, JointAdjustmentLeavesOutUnusedViewsAndChecksSizes) {
+  const auto obj = object_points();
+  std::vector<std::map<std::string, Vec3>> points(3);
+  const Pose X1 = motion(30 * kDeg, Vec3::UnitY());
+  for (size_t i = 0; i < obj.size(); ++i) {
+    points[0]["p" + std::to_string(i)] = obj[i];
+    points[1]["p" + std::to_string(i)] = X1.inverse() * obj[i];
+    points[2]["p" + std::to_string(i)] = obj[i] + Vec3(1, 2, 3);  // garbage, not used
+  }
+  const JointRegistration j = register_jointly(points, {Pose::Identity(), Pose::Identity(), Pose::Identity()},
+                                               {true, true, false});
+  EXPECT_LT((j.X_0v[1].matrix() - X1.matrix()).norm(), 1e-9);
+  EXPECT_TRUE(j.X_0v[2].isApprox(Pose::Identity()));
+  EXPECT_TRUE(j.residuals_m[2].empty());
+  EXPECT_LT(j.rms_m[1], 1e-9);
+  EXPECT_THROW(register_jointly(points, {Pose::Identity()}, {true, true, true}), std::invalid_argument);
 }
 
 }  // namespace

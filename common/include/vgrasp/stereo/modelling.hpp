@@ -3,8 +3,8 @@
 // stereo images of each view and the rig calibration to a scene: per
 // object, the image features (edges, lines, ellipses, vertices — kept for
 // the overlay images), the triangulated points and the primitives; per
-// view, its pose in the scene frame (view 0's world) from the registration
-// of objects it shares with the previous view; the part-mating checks and
+// view, its pose in the scene frame (view 0's world): registered first to the
+// placed view it shares most points with, then all views adjusted together; the part-mating checks and
 // the known-size checks. Pure computation; one object's failure never
 // stops the others (it is reported in that object's `error`).
 
@@ -82,13 +82,25 @@ struct ObjectResult {
   std::optional<double> sphere_radius_paper_corrected_m;
 };
 
+/// A view's shared points after the joint adjustment of all views: each one's
+/// distance to its scene position (the mean over the views that measured it).
+struct ViewAdjustment {
+  std::vector<std::string> points;  ///< "object/point"
+  std::vector<double> residuals_m;
+  double rms_m = 0, max_m = 0;
+};
+
 struct ViewResult {
   std::string name;
   bool ok = false;
   std::string error;
-  Pose X_scene_view = Pose::Identity();  ///< the view's world in the scene frame
-  std::optional<RegistrationResult> registration;  ///< to the previous view (views ≥ 1)
-  std::vector<std::string> common_points;          ///< "object/point" used by the registration
+  Pose X_scene_view = Pose::Identity();  ///< the view's world in the scene frame (after the adjustment)
+  /// The pairwise registration that placed the view first (views ≥ 1): to the
+  /// placed view it shares most points with (`registered_to`).
+  std::optional<RegistrationResult> registration;
+  std::string registered_to;
+  std::vector<std::string> common_points;  ///< "object/point" used by that registration
+  std::optional<ViewAdjustment> adjustment;  ///< when ≥ 2 views were placed and adjusted jointly
 };
 
 struct MatingCheck {
@@ -121,6 +133,9 @@ struct Scene {
 struct ModellingOptions {
   bool refine_points = true;       ///< Gauss–Newton on the reprojection error after Eq. (3)
   CayleyOptions cayley;
+  /// After the pairwise registrations, adjust all views together over every
+  /// shared point (register_jointly); false keeps the pairwise poses.
+  bool joint_adjustment = true;
 };
 
 /// Builds the scene. `images[k]` belongs to `script.views[k]`; throws

@@ -12,6 +12,7 @@
 // Units: metres. Bad input (size mismatch, < 3 points) throws; degenerate
 // geometry (collinear points) is a normal result with ok = false.
 
+#include <map>
 #include <string>
 #include <utility>
 #include <vector>
@@ -49,6 +50,27 @@ RegistrationResult register_svd(const std::vector<Vec3>& p_A, const std::vector<
 /// (viewpoint k+1 into k), into poses of every viewpoint in viewpoint 0's
 /// frame: result[0] = I, result[k] = X_01·X_12···X_{k−1,k}.
 std::vector<Pose> chain_viewpoints(const std::vector<Pose>& X_prev_next);
+
+/// Joint registration of several viewpoints: view v measured points
+/// `points[v]` (name → p in its own frame). Minimises
+/// Σ_v Σ_name |X_0v·p_v,name − q_name|² over the poses X_0v (view 0 fixed at I)
+/// and the scene points q (names seen by ≥ 2 used views) by Gauss–Newton from
+/// `initial` (e.g. pairwise Cayley/SVD solutions chained to view 0), q starting
+/// at the mean of the initial estimates; a step that does not lower the sum ends it.
+/// Views with use[v] false are left out (their pose is returned as given).
+/// Throws std::invalid_argument when the sizes of points, initial and use differ.
+struct JointRegistration {
+  std::vector<Pose> X_0v;                          ///< adjusted poses, X_0v[0] = I
+  /// Per view: the names used and |X_0v·p − q| for each (m), their RMS and maximum.
+  std::vector<std::vector<std::string>> names;
+  std::vector<std::vector<double>> residuals_m;
+  std::vector<double> rms_m, max_m;
+  double cost_initial_m2 = 0, cost_m2 = 0;         ///< the sum of squares before and after
+  int iterations = 0;
+};
+JointRegistration register_jointly(const std::vector<std::map<std::string, Vec3>>& points,
+                                   const std::vector<Pose>& initial, const std::vector<bool>& use,
+                                   int max_iterations = 50, double tolerance_m2 = 1e-20);
 
 std::vector<Vec3> transform_points(const Pose& X_AB, const std::vector<Vec3>& p_B);
 
