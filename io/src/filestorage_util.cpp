@@ -1,17 +1,80 @@
 #include "filestorage_util.hpp"
 
+#include <cctype>
+#include <cstdio>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <stdexcept>
 
 namespace vgrasp::io::detail {
 
 void fail(const std::string& name, const std::string& what) { throw std::runtime_error(name + ": " + what); }
 
+namespace {
+
+constexpr std::size_t kMaxYamlBytes = 16u << 20;
+
+// OpenCV 4.6's YAML parser never returns on some malformed input (a fuzzer found
+// "%YAML:1.\n s:1\nM%\n-", 18 bytes), and calibrations arrive from the network too.
+// Before the parser sees a text it is held to the form OpenCV's own writer produces:
+// the "%YAML:1.x" header, printable ASCII lines, and at the start of every
+// unindented line a key ("name: …"), a comment or a document marker.
+void check_yaml_text(const std::string& text, const std::string& name) {
+  if (text.size() > kMaxYamlBytes)
+    fail(name, "is " + std::to_string(text.size()) + " bytes; a calibration file is at most " +
+                   std::to_string(kMaxYamlBytes) + " bytes");
+  std::size_t pos = 0;
+  for (int line_no = 1; pos < text.size() || line_no == 1; ++line_no) {
+    std::size_t end = text.find('\n', pos);
+    if (end == std::string::npos) end = text.size();
+    std::string line = text.substr(pos, end - pos);
+    pos = end + 1;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    const std::string where = "line " + std::to_string(line_no) + ": ";
+    if (line_no == 1) {
+      if (!(line.size() == 9 && line.compare(0, 8, "%YAML:1.") == 0 && std::isdigit(static_cast<unsigned char>(line[8]))))
+        fail(name, where + "expected the OpenCV FileStorage YAML header '%YAML:1.0'");
+      continue;
+    }
+    for (const char c : line)
+      if (c < 0x20 || c > 0x7e) {
+        char hex[8];
+        std::snprintf(hex, sizeof hex, "0x%02x", static_cast<unsigned char>(c));
+        fail(name, where + "unexpected byte " + hex + " (expected printable ASCII; tabs are not allowed in YAML)");
+      }
+    if (line.empty() || line[0] == ' ' || line[0] == '#' || line == "---" || line == "...") continue;
+    std::size_t k = 0;
+    const auto key_char = [](char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_' || c == '-' || c == ' '; };
+    if (!(std::isalpha(static_cast<unsigned char>(line[0])) || line[0] == '_'))
+      fail(name, where + "expected 'key: value' at the start of the line, found '" + line.substr(0, 20) + "'");
+    while (k < line.size() && key_char(line[k])) ++k;
+    if (k == line.size() || line[k] != ':' || (k + 1 < line.size() && line[k + 1] != ' '))
+      fail(name, where + "expected 'key: value' at the start of the line, found '" + line.substr(0, 20) + "'");
+  }
+}
+
+}  // namespace
+
 void open_read(cv::FileStorage& fs, const std::string& source, const std::string& name, bool in_memory) {
-  if (!in_memory && !std::filesystem::exists(source)) fail(name, "file not found");
+  std::string text;
+  if (in_memory) {
+    text = source;
+  } else {
+    if (!std::filesystem::exists(source)) fail(name, "file not found");
+    std::error_code ec;
+    const auto size = std::filesystem::file_size(source, ec);
+    if (ec) fail(name, "cannot be read (" + ec.message() + ")");
+    if (size > kMaxYamlBytes)
+      fail(name, "is " + std::to_string(size) + " bytes; a calibration file is at most " + std::to_string(kMaxYamlBytes) +
+                     " bytes");
+    std::ifstream f(source, std::ios::binary);
+    if (!f) fail(name, "cannot be opened for reading");
+    text.assign(std::istreambuf_iterator<char>(f), {});
+  }
+  check_yaml_text(text, name);
   try {
-    const int flags = cv::FileStorage::READ | (in_memory ? cv::FileStorage::MEMORY : 0);
-    if (!fs.open(source, flags)) fail(name, "cannot be opened as OpenCV FileStorage YAML");
+    if (!fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY)) fail(name, "cannot be opened as OpenCV FileStorage YAML");
   } catch (const cv::Exception& e) {
     fail(name, "not valid OpenCV FileStorage YAML (" + e.msg + ")");
   } catch (const std::runtime_error&) {

@@ -1,4 +1,5 @@
 #include "vgrasp/io/calibration_yaml.hpp"
+#include "vgrasp/io/stereo_calibration_yaml.hpp"
 
 #include <filesystem>
 #include <fstream>
@@ -106,6 +107,25 @@ TEST_F(CalibrationYaml, MalformedFieldsAreNamed) {
               ::testing::ThrowsMessage<std::runtime_error>(HasSubstr("seq.yaml")));
   EXPECT_THAT([&] { load_camera_calibration((dir_ / "absent.yaml").string()); },
               ::testing::ThrowsMessage<std::runtime_error>(HasSubstr("file not found")));
+}
+
+// Found by the calibration fuzzer: OpenCV 4.6's YAML parser never returns on this
+// 18-byte text, so the loaders check the form OpenCV writes before parsing (without
+// the check this test hangs until CTest's timeout). Each rule's message names the line.
+TEST_F(CalibrationYaml, TextOpenCvWouldHangOnIsRefusedNamingTheLine) {
+  EXPECT_THAT([&] { load_camera_calibration(write("hang.yaml", "%YAML:1.\n s:1\nM%\n-")); },
+              ::testing::ThrowsMessage<std::runtime_error>(HasSubstr("hang.yaml: line 1: expected the OpenCV FileStorage YAML header '%YAML:1.0'")));
+  EXPECT_THAT([&] { load_camera_calibration(write("hang2.yaml", "%YAML:1.0\n s:1\nM%\n-")); },
+              ::testing::ThrowsMessage<std::runtime_error>(HasSubstr("hang2.yaml: line 3: expected 'key: value' at the start of the line, found 'M%'")));
+  EXPECT_THAT([&] { load_camera_calibration(write("tab.yaml", "%YAML:1.0\nimage_width:\t640\n")); },
+              ::testing::ThrowsMessage<std::runtime_error>(HasSubstr("tab.yaml: line 2: unexpected byte 0x09")));
+  EXPECT_THAT([&] { parse_stereo_calibration("%YAML:1.\n s:1\nM%\n-", "files['rig.yaml']"); },
+              ::testing::ThrowsMessage<std::runtime_error>(HasSubstr("files['rig.yaml']: line 1: expected the OpenCV FileStorage YAML header")));
+  // What OpenCV's own tools write still loads (comments, document markers, indented blocks).
+  std::string edited = kOpenCvSample;
+  edited.insert(edited.find("---"), "# edited by hand\n");
+  edited += "   # an indented comment\n...\n";
+  EXPECT_NO_THROW(load_camera_calibration(write("ok.yaml", edited)));
 }
 
 }  // namespace

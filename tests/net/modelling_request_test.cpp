@@ -107,6 +107,15 @@ TEST(ModellingService, UnusableRequestsGetAnErrorNamingTheField) {
   r = reply_to(c, 6);
   ASSERT_TRUE(r && r->has_error());
   EXPECT_THAT(r->error().message(), HasSubstr("files[5].name: 'front_left.png' given twice"));
+  // A calibration OpenCV's YAML parser would never return from (fuzzer finding): refused
+  // with the file named, and the modelling worker is free for the next request.
+  v1::Envelope hang = request_for(ex, true, 8);
+  hang.mutable_model_request()->mutable_files(hang.model_request().files_size() - 1)->set_content("%YAML:1.\n s:1\nM%\n-");
+  c.send(hang);
+  r = reply_to(c, 8);
+  ASSERT_TRUE(r && r->has_error());
+  EXPECT_EQ(r->error().code(), v1::INVALID_ARGUMENT);
+  EXPECT_THAT(r->error().message(), HasSubstr("files['" + ex.script.calibration + "']: line 1: expected the OpenCV FileStorage YAML header"));
   c.send(request_for(ex, false, 7));  // no calibration, none on the server
   r = reply_to(c, 7);
   ASSERT_TRUE(r && r->has_error());

@@ -135,6 +135,8 @@ struct ObjectBuilder {
         for (size_t j : weak)
           out.features[first_trace + j].reason =
               "weak edge (" + std::to_string(out.features[first_trace + j].line->n_points) + " points): not used, the other lines suffice";
+        for (size_t j = first_trace; j < out.features.size(); ++j)
+          if (out.features[j].status == FeatureStatus::kTooFewPoints) out.features[j].reason += ": not used, the other lines suffice";
       } else if (first_failure) {
         const FeatureTrace& t = out.features[first_trace + *first_failure];
         *error = where(feature, i, static_cast<int>(*first_failure), t.rect) + ": " + t.reason;
