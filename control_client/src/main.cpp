@@ -207,7 +207,7 @@ int main(int argc, char** argv) {
                        << timing.age_s * 1e3 << " ms" << std::endl;
            }
            last_obs_source_time = std::max(last_obs_source_time, obs.source_time_s());
-           if ((obs.status() == v1::FOUND || obs.status() == v1::AMBIGUOUS) && obs.has_x_co()) {
+           if (control_client::usable_for_control(obs)) {
              const double t = control_client::capture_robot_time(obs, timing, robot.read().t_s, lockstep);
              const auto& cam = link.camera_info();
              control_client::observe(behaviour, safety, description, control_client::to_observation(obs, t),
@@ -225,9 +225,9 @@ int main(int argc, char** argv) {
       stopping = true;
       if (status_line && tty) std::cout << "\n";
       const auto& s = link.stats();
-      log::info("shutting down ({}): {} observations ({} found), {} invalid dropped, {} future-dated, {} with times "
-                "going backwards, {} watchdog trips, {} connections",
-                why, s.observations, s.found, s.invalid, s.future_dated, s.time_backwards, s.watchdog_trips, s.connections);
+      log::info("shutting down ({}): {} observations ({} found, {} ambiguous), {} invalid dropped, {} future-dated, {} "
+                "with times going backwards, {} watchdog trips, {} connections",
+                why, s.observations, s.found, s.ambiguous, s.invalid, s.future_dated, s.time_backwards, s.watchdog_trips, s.connections);
       if (const auto c = link.clock())
         log::info("clock: the vision server's clock is {:+.3f} ms from ours (round trip {:.3f} ms, {} samples)",
                   c->peer_minus_local_ns * 1e-6, c->round_trip_ns * 1e-6, c->samples);

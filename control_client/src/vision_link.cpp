@@ -16,6 +16,7 @@ const char* to_string(TargetState s) {
   switch (s) {
     case TargetState::kWaiting: return "WAITING";
     case TargetState::kFound: return "FOUND";
+    case TargetState::kAmbiguous: return "AMBIGUOUS";
     case TargetState::kLost: return "LOST";
   }
   return "?";
@@ -37,7 +38,8 @@ VisionLink::VisionLink(asio::io_context& io, VisionLinkOptions options, Handlers
                   },
                   [this](const net::Session::Ptr& s, const v1::Envelope& e, const std::string&) { handle(*s, e); },
                   [this](const std::string& why) {
-                    if (state_ == TargetState::kFound) set_state(TargetState::kLost, "vision server disconnected: " + why);
+                    if (state_ == TargetState::kFound || state_ == TargetState::kAmbiguous)
+                      set_state(TargetState::kLost, "vision server disconnected: " + why);
                   },
                   {}}),
       watchdog_(io) {}
@@ -101,7 +103,7 @@ void VisionLink::arm_watchdog() {
   watchdog_.expires_after(options_.watchdog);
   watchdog_.async_wait([this](const boost::system::error_code& ec) {
     if (ec) return;
-    if (state_ == TargetState::kFound) {
+    if (state_ == TargetState::kFound || state_ == TargetState::kAmbiguous) {
       ++stats_.watchdog_trips;
       set_state(TargetState::kLost,
                 "watchdog: no observation for " + std::to_string(options_.watchdog.count()) + " ms");
@@ -147,9 +149,14 @@ void VisionLink::handle(const net::Session& session, const v1::Envelope& e) {
       last_source_time_s_ = obs.source_time_s();
       ++stats_.observations;
       arm_watchdog();
-      if (obs.status() == v1::FOUND) {
+      if (usable_for_control(obs) && obs.status() == v1::FOUND) {
         ++stats_.found;
         set_state(TargetState::kFound, "marker found in frame " + std::to_string(obs.frame_sequence()));
+      } else if (usable_for_control(obs)) {
+        ++stats_.ambiguous;
+        set_state(TargetState::kAmbiguous, fmt::format("marker seen in frame {}, two poses fit (RMS ratio {:.2f}); "
+                                                       "acting on the server's choice",
+                                                       obs.frame_sequence(), obs.ambiguity_ratio()));
       } else {
         set_state(state_ == TargetState::kWaiting ? TargetState::kWaiting : TargetState::kLost,
                   "vision server: " + obs.lost_reason());

@@ -41,16 +41,22 @@ struct LinkUnderTest {
   std::optional<FakeVisionServer> server;
   std::optional<control_client::VisionLink> link;
   std::vector<control_client::ObservationTiming> timings;
-  explicit LinkUnderTest(std::int64_t server_offset_ns) {
+  std::vector<control_client::TargetState> states;  // every transition's new state
+  explicit LinkUnderTest(std::int64_t server_offset_ns, std::chrono::milliseconds watchdog = 500ms) {
     server.emplace(io, server_offset_ns);
     control_client::VisionLinkOptions o;
     o.client.server = {"127.0.0.1", server->port()};
+    o.watchdog = watchdog;
     link.emplace(io, o,
                  control_client::VisionLink::Handlers{
                      [this](const v1::MarkerObservation&, const control_client::ObservationTiming& t) {
                        timings.push_back(t);
                      },
-                     {}, {}, {}});
+                     {},
+                     [this](control_client::TargetState, control_client::TargetState to, const std::string&) {
+                       states.push_back(to);
+                     },
+                     {}});
     link->start();
     EXPECT_TRUE(run_until(io, [&] { return link->connected() && link->clock().has_value(); }, 3000ms));
   }
@@ -72,6 +78,25 @@ TEST(ObservationTime, AServerFiveSecondsAheadIsMeasuredAndItsFreshObservationsAr
     EXPECT_LT(timing.age_s, 0.1) << "taken 5 s in the future without the offset";
   }
   EXPECT_EQ(t.link->stats().future_dated, 0u);
+}
+
+// One rule for what the robot acts on: an AMBIGUOUS observation with its pose is handed
+// to the behaviour, so the link calls the target seen (AMBIGUOUS), not LOST; from there
+// the watchdog trips like from FOUND.
+TEST(ObservationTime, AnAmbiguousObservationIsSeenAndTheWatchdogTripsFromIt) {
+  using control_client::TargetState;
+  LinkUnderTest t(0, 200ms);
+  t.server->publish(ahead(1.0), t.server->now_ns());
+  ASSERT_TRUE(run_until(t.io, [&] { return t.link->target_state() == TargetState::kFound; }, 1000ms));
+  t.server->publish(ahead(1.0), t.server->now_ns(), 0.0, true);
+  ASSERT_TRUE(run_until(t.io, [&] { return t.timings.size() == 2; }, 1000ms));
+  EXPECT_EQ(t.link->target_state(), TargetState::kAmbiguous);
+  EXPECT_EQ(t.link->stats().ambiguous, 1u);
+  EXPECT_EQ(t.link->stats().found, 1u);
+  ASSERT_TRUE(run_until(t.io, [&] { return t.link->target_state() == TargetState::kLost; }, 1000ms))
+      << "no observation for 200 ms after an AMBIGUOUS one";
+  EXPECT_EQ(t.link->stats().watchdog_trips, 1u);
+  EXPECT_EQ(t.states, (std::vector<TargetState>{TargetState::kFound, TargetState::kAmbiguous, TargetState::kLost}));
 }
 
 TEST(ObservationTime, FutureDatedOrBackwardsObservationsAreDroppedAndTheNextFreshOneAccepted) {

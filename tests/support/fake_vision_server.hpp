@@ -27,9 +27,18 @@ class FakeVisionServer {
 
   /// A FOUND observation of a 5 cm marker at X_CO, captured `capture_ns` on this
   /// server's clock (published now), with a covariance of a few millimetres.
-  void publish(const Pose& X_CO, std::int64_t capture_ns, double source_time_s = 0.0) {
+  /// `ambiguous`: published AMBIGUOUS, with a second pose 40° away that fits 0.9 × as well.
+  void publish(const Pose& X_CO, std::int64_t capture_ns, double source_time_s = 0.0, bool ambiguous = false) {
     vision::MarkerDetection d;
     d.found = true;
+    if (ambiguous) {
+      d.pose_ambiguous = true;
+      d.ambiguity_ratio = 0.9;
+      d.X_CO_alternative = X_CO;
+      d.X_CO_alternative.linear() = X_CO.linear() * Eigen::AngleAxisd(0.7, Vec3::UnitX()).toRotationMatrix();
+      d.alternative_angle_deg = 40;
+      d.alternative_rms_px = 0.3;
+    }
     const auto pts = vision::marker_corners_O(0.05);
     for (int i = 0; i < 4; ++i)
       d.corners_px[static_cast<std::size_t>(i)] = vision::project_point_px(camera_, X_CO * pts[static_cast<std::size_t>(i)]);

@@ -74,7 +74,7 @@ TrialResult run_trial(const control::RobotDescription& description, const TrialS
         obs.set_capture_time_ns(1);
         obs.set_publish_time_ns(1);
         obs.set_source_time_s(img.t_s);
-        if ((obs.status() == v1::FOUND || obs.status() == v1::AMBIGUOUS) && proto::validate(obs).empty()) {
+        if (control_client::usable_for_control(obs) && proto::validate(obs).empty()) {
           r.frames_found += obs.status() == v1::FOUND;
           control_client::observe(behaviour, safety, description, control_client::to_observation(obs, img.t_s),
                                   proto::observation_sigma(obs, camera.fx, camera.fy));

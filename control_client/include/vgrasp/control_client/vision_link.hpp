@@ -2,7 +2,9 @@
 // The control client's link to the vision server: a reconnecting protocol client
 // that validates every MarkerObservation before anyone sees it (invalid ones are
 // counted, logged once per kind and dropped) and runs a watchdog: no valid
-// observation for `watchdog` → the target is LOST ("watchdog"), logged once.
+// observation for `watchdog` → the target is LOST ("watchdog"), logged once. The
+// target is seen (FOUND or AMBIGUOUS) exactly when an observation is one the behaviour
+// is given (usable_for_control).
 // Times: the server's capture time is mapped onto this machine's clock with the
 // session's clock-offset estimate (clock_sync.hpp, from the Hello/Heartbeat echoes);
 // an observation captured more than `max_clock_lead` (plus the estimate's error
@@ -25,8 +27,18 @@ namespace vgrasp::control_client {
 
 namespace asio = net::asio;
 
-enum class TargetState { kWaiting, kFound, kLost };
+/// The target as the link sees it. kFound and kAmbiguous are both "seen": the
+/// observation carries a pose the behaviour acts on (for kAmbiguous, the server's
+/// choice of two that fit about as well); the watchdog trips from either.
+enum class TargetState { kWaiting, kFound, kAmbiguous, kLost };
 const char* to_string(TargetState s);
+
+/// The one rule for what the robot may act on: a FOUND observation, or an AMBIGUOUS
+/// one with its pose. The link's target state and the control client's dispatch to
+/// the behaviour both use it.
+inline bool usable_for_control(const v1::MarkerObservation& obs) {
+  return (obs.status() == v1::FOUND || obs.status() == v1::AMBIGUOUS) && obs.has_x_co();
+}
 
 struct VisionLinkOptions {
   net::ClientOptions client;
@@ -39,6 +51,7 @@ struct VisionLinkOptions {
 struct VisionLinkStats {
   std::uint64_t observations = 0;        ///< valid observations received
   std::uint64_t found = 0;
+  std::uint64_t ambiguous = 0;           ///< AMBIGUOUS with a pose (acted on, like FOUND)
   std::uint64_t invalid = 0;             ///< dropped by validation
   std::uint64_t out_of_order = 0;        ///< dropped: sequence not increasing
   std::uint64_t future_dated = 0;        ///< dropped: captured in this machine's future
