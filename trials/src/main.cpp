@@ -4,6 +4,8 @@
 // placement is feasible at all (the oracle grasps it). Prints a progress bar, writes one
 // JSON line per run (trials.jsonl) and a summary (summary.txt, summary.json) into --out;
 // scripts/plot-trials draws the map of the outcomes over the placements from trials.jsonl.
+#include <unistd.h>
+
 #include <algorithm>
 #include <atomic>
 #include <filesystem>
@@ -113,17 +115,26 @@ int main(int argc, char** argv) {
     const auto t0 = std::chrono::steady_clock::now();
     std::vector<std::thread> threads;
     for (int j = 0; j < jobs; ++j) threads.emplace_back(worker);
+    // A bar on a terminal; in a log, one line every 10 s.
+    const bool tty = ::isatty(STDERR_FILENO) != 0;
+    double last_line_s = 0;
     while (finished < work.size()) {
       std::this_thread::sleep_for(std::chrono::milliseconds(200));
       const std::size_t f = finished;
-      const int width = 40, filled = static_cast<int>(width * f / work.size());
       const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      std::cerr << "\r[" << std::string(filled, '#') << std::string(width - filled, '.') << "] " << f << "/" << work.size()
-                << "  " << std::fixed << std::setprecision(0) << el << " s" << std::flush;
+      if (tty) {
+        const int width = 40, filled = static_cast<int>(width * f / work.size());
+        std::cerr << "\r[" << std::string(filled, '#') << std::string(width - filled, '.') << "] " << f << "/"
+                  << work.size() << "  " << std::fixed << std::setprecision(0) << el << " s" << std::flush;
+      } else if (el - last_line_s >= 10) {
+        last_line_s = el;
+        std::cerr << "sim_trials: " << f << "/" << work.size() << " trials done, " << std::fixed << std::setprecision(0)
+                  << el << " s" << std::endl;
+      }
     }
     for (auto& t : threads) t.join();
     const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::cerr << "\n";
+    if (tty) std::cerr << "\n";
     if (!first_error.empty()) throw std::runtime_error(first_error);
 
     std::ofstream lines(std::filesystem::path(out) / "trials.jsonl");
@@ -198,6 +209,18 @@ int main(int argc, char** argv) {
       summary << "\n  outcomes of infeasible placements:";
       for (const auto& [k, v] : infeasible_counts) summary << " " << k << " " << v;
       summary << "\n";
+      // Every failure on a feasible placement, by category, each with the command that replays it.
+      std::map<std::string, std::vector<const Done*>> failures;
+      for (const auto& d : done)
+        if (d.job.mode == md && d.oracle.outcome.success() && !d.camera.outcome.success())
+          failures[sim::to_string(d.camera.outcome.kind)].push_back(&d);
+      for (const auto& [kind, list] : failures) {
+        summary << "  failed feasible placements, " << kind << " (" << list.size() << "):\n";
+        for (std::size_t k = 0; k < list.size() && k < 10; ++k)
+          summary << "    build/trials/sim_trials " << n << " --seed " << seed << " --mode " << control_client::to_string(md)
+                  << " --only " << list[k]->job.index << "   # " << list[k]->camera.outcome.detail << "\n";
+        if (list.size() > 10) summary << "    ... and " << list.size() - 10 << " more in trials.jsonl\n";
+      }
       js[control_client::to_string(md)] = json{{"feasible", feasible},
                                                {"grasped_feasible", ok},
                                                {"success_rate", rate},
