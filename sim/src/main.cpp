@@ -9,12 +9,15 @@
 #include <iostream>
 
 #include <CLI/CLI.hpp>
+#include <fmt/format.h>
+#include <opencv2/imgcodecs.hpp>
 #include <nlohmann/json.hpp>
 
 #include "vgrasp/control/kinematics.hpp"
 #include "vgrasp/io/log.hpp"
 #include "vgrasp/io/robot_description_yaml.hpp"
 #include "vgrasp/net/security_cli.hpp"
+#include "vgrasp/sim/camera_calibration.hpp"
 #include "vgrasp/sim/sim_server.hpp"
 
 using namespace vgrasp;
@@ -58,7 +61,33 @@ int main(int argc, char** argv) {
   app.add_option("--linger", linger_s, "seconds to keep serving after the outcome with --exit-on-outcome")->capture_default_str();
   app.add_option("--log-level", log_level, "trace|debug|info|warn|error|off")->capture_default_str();
   app.add_option("--log-file", log_file, "also log to this file");
+  std::string calibration_views_dir;
+  int calibration_views = sim::CalibrationViewsOptions{}.views;
+  app.add_option("--write-calibration-views", calibration_views_dir,
+                 "render chessboard views (9x6 inner corners, 25 mm) through the head camera into this folder for "
+                 "`calibrate --dir`, then exit");
+  app.add_option("--calibration-views", calibration_views, "how many views")->capture_default_str()->check(CLI::Range(3, 200));
   CLI11_PARSE(app, argc, argv);
+
+  if (!calibration_views_dir.empty()) {
+    try {
+      sim::CalibrationViewsOptions co;
+      co.views = calibration_views;
+      co.seed = world.seed;
+      std::filesystem::create_directories(calibration_views_dir);
+      const auto views = sim::render_calibration_views(world.camera, co);
+      for (size_t k = 0; k < views.size(); ++k) {
+        const auto path = std::filesystem::path(calibration_views_dir) / fmt::format("view_{:02}.png", k);
+        if (!cv::imwrite(path.string(), views[k])) throw std::runtime_error(path.string() + ": cannot be written");
+      }
+      std::cout << "robot_sim: " << views.size() << " chessboard views through the head camera in " << calibration_views_dir
+                << " (calibrate --dir " << calibration_views_dir << " --board 9x6 --square 0.025)" << std::endl;
+      return 0;
+    } catch (const std::exception& e) {
+      std::cerr << "robot_sim: " << e.what() << "\n";
+      return 1;
+    }
+  }
 
   try {
     log::setup_logging("robot_sim", log_level, log_file);

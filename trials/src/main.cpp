@@ -24,6 +24,7 @@
 
 #include "vgrasp/control/kinematics.hpp"
 #include "vgrasp/io/log.hpp"
+#include "vgrasp/sim/camera_calibration.hpp"
 #include "vgrasp/trials/trial.hpp"
 
 using namespace vgrasp;
@@ -72,6 +73,9 @@ int main(int argc, char** argv) {
   bool verbose = false;
   app.add_option("--only", only, "run only placement K of the N (to reproduce one trial)");
   app.add_flag("--verbose", verbose, "log the behaviour's decisions (info)");
+  bool ideal_calibration = false;
+  app.add_flag("--ideal-calibration", ideal_calibration,
+               "detect with the renderer's own intrinsics instead of a calibration from rendered chessboard views");
   CLI11_PARSE(app, argc, argv);
 
   try {
@@ -86,6 +90,24 @@ int main(int argc, char** argv) {
         for (auto m : modes) work.push_back({i, m, sim::trial_world(seed, i, camera_fps)});
     if (work.empty()) throw std::runtime_error("--only " + std::to_string(only) + ": no such placement among " + std::to_string(n));
 
+    // The vision side's camera: calibrated once per run, as on a real robot, from chessboard
+    // views rendered through the true head camera (seeded by the run's seed).
+    std::optional<vision::CameraIntrinsics> vision_camera;
+    std::string calibration_text = "ideal (the renderer's intrinsics)";
+    if (!ideal_calibration) {
+      const vision::CameraIntrinsics& truth = work.front().world.camera;
+      sim::CalibrationViewsOptions co;
+      co.seed = seed;
+      const vision::CalibrationResult cal = sim::calibrate_simulated_camera(truth, co);
+      if (!cal.ok) throw std::runtime_error("calibrating the simulated head camera: " + cal.error);
+      vision_camera = cal.camera;
+      calibration_text = fmt::format(
+          "from {} rendered chessboard views, rms {:.3f} px: fx {:.2f} fy {:.2f} cx {:.2f} cy {:.2f} k1 {:+.4f} (true "
+          "{:.2f} {:.2f} {:.2f} {:.2f} {:+.4f})",
+          cal.images_used, cal.rms_px, cal.camera.fx, cal.camera.fy, cal.camera.cx, cal.camera.cy,
+          cal.camera.distortion[0], truth.fx, truth.fy, truth.cx, truth.cy, truth.distortion.empty() ? 0.0 : truth.distortion[0]);
+    }
+    std::cerr << "sim_trials: head camera calibration " << calibration_text << std::endl;
     const auto description = control::suralp_description();
     const double freshness =
         freshness_s > 0 ? freshness_s : control_client::BehaviourConfig{}.freshness_s;
@@ -103,6 +125,7 @@ int main(int argc, char** argv) {
           spec.perception = sim::Perception::kPerfect;
           done[k].oracle = sim::run_trial(description, spec);
           spec.perception = sim::Perception::kCamera;
+          spec.vision_camera = vision_camera;
           done[k].camera = sim::run_trial(description, spec);
           done[k].job = work[k];
         } catch (const std::exception& e) {
@@ -167,7 +190,8 @@ int main(int argc, char** argv) {
     std::ostringstream summary;
     json js;
     summary << "sim_trials: " << n << " placements, seed " << seed << ", camera " << camera_fps << " Hz, freshness "
-            << freshness << " s, " << jobs << " thread(s), " << std::fixed << std::setprecision(1) << wall << " s wall\n";
+            << freshness << " s, " << jobs << " thread(s), " << std::fixed << std::setprecision(1) << wall << " s wall\n"
+            << "head camera calibration " << calibration_text << "\n";
     for (auto md : modes) {
       std::uint64_t feasible = 0, ok = 0, infeasible = 0, clean = 0, false_claims = 0;
       std::map<std::string, int> counts, infeasible_counts;
@@ -218,7 +242,8 @@ int main(int argc, char** argv) {
         summary << "  failed feasible placements, " << kind << " (" << list.size() << "):\n";
         for (std::size_t k = 0; k < list.size() && k < 10; ++k)
           summary << "    build/trials/sim_trials " << n << " --seed " << seed << " --mode " << control_client::to_string(md)
-                  << " --only " << list[k]->job.index << "   # " << list[k]->camera.outcome.detail << "\n";
+                  << " --only " << list[k]->job.index << (ideal_calibration ? " --ideal-calibration" : "") << "   # "
+                  << list[k]->camera.outcome.detail << "\n";
         if (list.size() > 10) summary << "    ... and " << list.size() - 10 << " more in trials.jsonl\n";
       }
       js[control_client::to_string(md)] = json{{"feasible", feasible},
@@ -236,6 +261,7 @@ int main(int argc, char** argv) {
     js["placements"] = n;
     js["seed"] = seed;
     js["camera_fps"] = camera_fps;
+    js["head_camera_calibration"] = calibration_text;
     js["freshness_s"] = freshness;
     js["wall_s"] = wall;
     std::cout << summary.str();

@@ -35,7 +35,8 @@ TrialResult run_trial(const control::RobotDescription& description, const TrialS
   detector.marker_side_m = wc.marker_side_m;
   vision::MarkerWorkspace workspace;
   vision::MarkerDetection detection;
-  const vision::CameraIntrinsics& camera = wc.camera;
+  const vision::CameraIntrinsics& camera = wc.camera;  // the truth, rendered through
+  const vision::CameraIntrinsics& vision_camera = spec.vision_camera ? *spec.vision_camera : wc.camera;  // detected with
 
   TrialResult r;
   const double dt = 1.0 / spec.client.behaviour.tick_hz;
@@ -66,7 +67,7 @@ TrialResult run_trial(const control::RobotDescription& description, const TrialS
         }
       } else {
         const CameraImage img = world.render_camera();
-        vision::detect_marker(img.bgr, camera, detector, workspace, detection);
+        vision::detect_marker(img.bgr, vision_camera, detector, workspace, detection);
         // The observation's wire form and the control client's check, as over TCP.
         v1::MarkerObservation obs;
         proto::to_proto(detection, wc.marker_side_m, obs);
@@ -77,7 +78,7 @@ TrialResult run_trial(const control::RobotDescription& description, const TrialS
         if (control_client::usable_for_control(obs) && proto::validate(obs).empty()) {
           r.frames_found += obs.status() == v1::FOUND;
           control_client::observe(behaviour, safety, description, control_client::to_observation(obs, img.t_s),
-                                  proto::observation_sigma(obs, camera.fx, camera.fy));
+                                  proto::observation_sigma(obs, vision_camera.fx, vision_camera.fy));
         }
       }
     }

@@ -12,6 +12,7 @@
 // brought into the arm's workspace by this robot's walking at all.
 
 #include <cstdint>
+#include <optional>
 #include <string>
 
 #include "vgrasp/control_client/client_config.hpp"
@@ -25,6 +26,9 @@ struct TrialSpec {
   WorldConfig world;
   control_client::ClientConfig client;
   Perception perception = Perception::kCamera;
+  /// The intrinsics the vision side detects with (kCamera), e.g. calibrate_simulated_camera's;
+  /// std::nullopt: the renderer's own, an exact calibration.
+  std::optional<vision::CameraIntrinsics> vision_camera;
 };
 
 struct TrialResult {
