@@ -97,8 +97,8 @@ struct ObjectBuilder {
         t.status = edges.status;
         t.edge_points_px = edges.points_px;
         std::optional<Line2> line;
+        std::vector<Vec2> undistorted;
         if (edges.status == FeatureStatus::kOk) {
-          std::vector<Vec2> undistorted;
           undistorted.reserve(edges.points_px.size());
           for (const Vec2& p : edges.points_px) undistorted.push_back(to_ideal_pixel(info.rig, i, p));
           if (undistorted.size() >= 3) line = fit_line(undistorted);
@@ -119,8 +119,8 @@ struct ObjectBuilder {
           return std::nullopt;
         }
         double lo = 1e18, hi = -1e18;
-        for (const Vec2& p : edges.points_px) {
-          const double s = line->direction.dot(to_ideal_pixel(info.rig, i, p) - line->point);
+        for (const Vec2& p : undistorted) {
+          const double s = line->direction.dot(p - line->point);
           lo = std::min(lo, s), hi = std::max(hi, s);
         }
         if (line->n_points < kMinLinePoints || hi - lo < kMinLineLength_px) weak.push_back(j);
