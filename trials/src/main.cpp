@@ -73,11 +73,35 @@ int main(int argc, char** argv) {
   bool verbose = false;
   app.add_option("--only", only, "run only placement K of the N (to reproduce one trial)");
   app.add_flag("--verbose", verbose, "log the behaviour's decisions (info)");
-  bool ideal_calibration = false;
+  bool ideal_calibration = false, ideal = false;
   app.add_flag("--ideal-calibration", ideal_calibration,
                "detect with the renderer's own intrinsics instead of a calibration from rendered chessboard views");
+  sim::ObservationLatency latency;
+  double latency_ms = 1e3 * latency.mean_s, jitter_ms = 1e3 * latency.jitter_s;
+  app.add_option("--latency-ms", latency_ms, "mean delay from capture to the control client")->capture_default_str()
+      ->check(CLI::Range(0.0, 1000.0));
+  app.add_option("--jitter-ms", jitter_ms, "its standard deviation")->capture_default_str()->check(CLI::Range(0.0, 1000.0));
+  app.add_option("--drop", latency.drop_probability, "share of observations that never arrive")->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
+  app.add_flag("--ideal", ideal, "the kind world: exact intrinsics, no latency, nothing dropped");
   CLI11_PARSE(app, argc, argv);
 
+  latency.mean_s = 1e-3 * latency_ms;
+  latency.jitter_s = 1e-3 * jitter_ms;
+  if (ideal) {
+    ideal_calibration = true;
+    latency = sim::ObservationLatency{0, 0, 0};
+  }
+  // What a replay needs besides N, seed, mode and placement.
+  std::string conditions;
+  if (ideal) conditions = " --ideal";
+  else {
+    if (ideal_calibration) conditions += " --ideal-calibration";
+    const sim::ObservationLatency d;
+    if (latency.mean_s != d.mean_s) conditions += fmt::format(" --latency-ms {}", latency_ms);
+    if (latency.jitter_s != d.jitter_s) conditions += fmt::format(" --jitter-ms {}", jitter_ms);
+    if (latency.drop_probability != d.drop_probability) conditions += fmt::format(" --drop {}", latency.drop_probability);
+  }
   try {
     log::setup_logging("sim_trials", verbose ? "info" : "warn");  // the behaviour logs every decision at info
     std::filesystem::create_directories(out);
@@ -126,6 +150,7 @@ int main(int argc, char** argv) {
           done[k].oracle = sim::run_trial(description, spec);
           spec.perception = sim::Perception::kCamera;
           spec.vision_camera = vision_camera;
+          spec.latency = latency;
           done[k].camera = sim::run_trial(description, spec);
           done[k].job = work[k];
         } catch (const std::exception& e) {
@@ -182,6 +207,9 @@ int main(int argc, char** argv) {
                     {"final_distance_m", d.camera.outcome.final_distance_m},
                     {"frames", d.camera.frames},
                     {"frames_found", d.camera.frames_found},
+                    {"observations_delivered", d.camera.observations_delivered},
+                    {"observations_dropped", d.camera.observations_dropped},
+                    {"mean_delay_s", d.camera.mean_delay_s},
                     {"wall_s", d.camera.wall_time_s}}
                    .dump()
             << "\n";
@@ -191,7 +219,10 @@ int main(int argc, char** argv) {
     json js;
     summary << "sim_trials: " << n << " placements, seed " << seed << ", camera " << camera_fps << " Hz, freshness "
             << freshness << " s, " << jobs << " thread(s), " << std::fixed << std::setprecision(1) << wall << " s wall\n"
-            << "head camera calibration " << calibration_text << "\n";
+            << "head camera calibration " << calibration_text << "\n"
+            << fmt::format("observation latency {:.0f} ± {:.0f} ms, {:.1f} % dropped", 1e3 * latency.mean_s,
+                           1e3 * latency.jitter_s, 100 * latency.drop_probability)
+            << "\n";
     for (auto md : modes) {
       std::uint64_t feasible = 0, ok = 0, infeasible = 0, clean = 0, false_claims = 0;
       std::map<std::string, int> counts, infeasible_counts;
@@ -242,7 +273,7 @@ int main(int argc, char** argv) {
         summary << "  failed feasible placements, " << kind << " (" << list.size() << "):\n";
         for (std::size_t k = 0; k < list.size() && k < 10; ++k)
           summary << "    build/trials/sim_trials " << n << " --seed " << seed << " --mode " << control_client::to_string(md)
-                  << " --only " << list[k]->job.index << (ideal_calibration ? " --ideal-calibration" : "") << "   # "
+                  << " --only " << list[k]->job.index << conditions << "   # "
                   << list[k]->camera.outcome.detail << "\n";
         if (list.size() > 10) summary << "    ... and " << list.size() - 10 << " more in trials.jsonl\n";
       }
@@ -262,6 +293,8 @@ int main(int argc, char** argv) {
     js["seed"] = seed;
     js["camera_fps"] = camera_fps;
     js["head_camera_calibration"] = calibration_text;
+    js["observation_latency"] = {{"mean_s", latency.mean_s}, {"jitter_s", latency.jitter_s},
+                                 {"drop_probability", latency.drop_probability}};
     js["freshness_s"] = freshness;
     js["wall_s"] = wall;
     std::cout << summary.str();

@@ -1,6 +1,8 @@
 #include "vgrasp/trials/trial.hpp"
 
+#include <algorithm>
 #include <chrono>
+#include <deque>
 #include <cmath>
 #include <random>
 
@@ -42,6 +44,26 @@ TrialResult run_trial(const control::RobotDescription& description, const TrialS
   const double dt = 1.0 / spec.client.behaviour.tick_hz;
   std::string reported;
   std::uint64_t sequence = 0;
+  // Observations on their way to the client, in capture (= delivery) order.
+  struct InFlight {
+    double deliver_s, capture_s;
+    v1::MarkerObservation obs;
+  };
+  std::deque<InFlight> in_flight;
+  std::mt19937_64 latency_rng(wc.seed * 7919 + 17);
+  std::normal_distribution<double> delay(spec.latency.mean_s, spec.latency.jitter_s);
+  std::uniform_real_distribution<double> unit(0, 1);
+  double last_delivery_s = 0, delay_sum_s = 0;
+  auto deliver_due = [&] {
+    while (!in_flight.empty() && in_flight.front().deliver_s <= world.time() + 1e-9) {
+      const InFlight& f = in_flight.front();
+      ++r.observations_delivered;
+      delay_sum_s += world.time() - f.capture_s;
+      control_client::observe(behaviour, safety, description, control_client::to_observation(f.obs, f.capture_s),
+                              proto::observation_sigma(f.obs, vision_camera.fx, vision_camera.fy));
+      in_flight.pop_front();
+    }
+  };
   while (!world.outcome()) {
     world.step(dt);
     if (world.camera_due()) {
@@ -77,11 +99,17 @@ TrialResult run_trial(const control::RobotDescription& description, const TrialS
         obs.set_source_time_s(img.t_s);
         if (control_client::usable_for_control(obs) && proto::validate(obs).empty()) {
           r.frames_found += obs.status() == v1::FOUND;
-          control_client::observe(behaviour, safety, description, control_client::to_observation(obs, img.t_s),
-                                  proto::observation_sigma(obs, vision_camera.fx, vision_camera.fy));
+          if (spec.latency.drop_probability > 0 && unit(latency_rng) < spec.latency.drop_probability) {
+            ++r.observations_dropped;
+          } else {
+            const double d = spec.latency.mean_s > 0 || spec.latency.jitter_s > 0 ? std::max(0.0, delay(latency_rng)) : 0.0;
+            last_delivery_s = std::max(last_delivery_s, img.t_s + d);
+            in_flight.push_back({last_delivery_s, img.t_s, std::move(obs)});
+          }
         }
       }
     }
+    deliver_due();
     safety.check(world.time());
     behaviour.tick(world.time());
     const std::string state = control_client::to_string(behaviour.state());
@@ -90,6 +118,7 @@ TrialResult run_trial(const control::RobotDescription& description, const TrialS
       world.report_behaviour(state, behaviour.reason(), behaviour.finished());
     }
   }
+  r.mean_delay_s = r.observations_delivered ? delay_sum_s / static_cast<double>(r.observations_delivered) : 0.0;
   r.outcome = *world.outcome();
   r.final_state = control_client::to_string(behaviour.state());
   r.behaviour_claimed_grasp = behaviour.state() == control_client::BehaviourState::kDone;

@@ -22,6 +22,14 @@ namespace vgrasp::sim {
 
 enum class Perception { kCamera, kPerfect };
 
+/// The observation path's delay in simulated time (camera exposure, transfer, detection):
+/// each frame's observation reaches the control client mean ± jitter (Gaussian, never
+/// negative) after its capture, in capture order as over TCP, and a share never arrives.
+/// The client compensates with the capture time stamp, as over the network.
+struct ObservationLatency {
+  double mean_s = 0.040, jitter_s = 0.010, drop_probability = 0.01;
+};
+
 struct TrialSpec {
   WorldConfig world;
   control_client::ClientConfig client;
@@ -29,6 +37,8 @@ struct TrialSpec {
   /// The intrinsics the vision side detects with (kCamera), e.g. calibrate_simulated_camera's;
   /// std::nullopt: the renderer's own, an exact calibration.
   std::optional<vision::CameraIntrinsics> vision_camera;
+  /// kCamera only; ObservationLatency{0, 0, 0}: delivered in the tick the frame was rendered.
+  ObservationLatency latency;
 };
 
 struct TrialResult {
@@ -38,6 +48,8 @@ struct TrialResult {
   double sim_time_s = 0.0;
   double wall_time_s = 0.0;
   std::uint64_t frames = 0, frames_found = 0;
+  std::uint64_t observations_delivered = 0, observations_dropped = 0;  ///< usable ones, through the latency
+  double mean_delay_s = 0.0;                                            ///< capture → delivery, of those delivered
 };
 
 /// Runs until the judge decides (the behaviour's final state, a collision, or the world's
