@@ -8,6 +8,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include <Eigen/Geometry>
 #include <opencv2/core/hal/intrin.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -506,6 +507,30 @@ ChessboardRender render_chessboard(const CameraIntrinsics& cam, const Chessboard
         r.all_corners_in_image = false;
     }
   return r;
+}
+
+std::vector<cv::Mat> render_chessboard_views(const CameraIntrinsics& cam, int n, std::uint64_t seed, RenderOptions opt) {
+  RenderWorkspace ws;
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> U(-1, 1);
+  ChessboardScene board;
+  std::vector<cv::Mat> out;
+  for (int attempt = 0; static_cast<int>(out.size()) < n; ++attempt) {
+    if (attempt > 50 * n) throw std::runtime_error("render_chessboard_views: no board pose fits the image");
+    const double z = 0.6 + 0.15 * U(rng);
+    Pose X_CB = Pose::Identity();
+    const Vec3 axis = Vec3(U(rng), U(rng), 0).normalized();
+    X_CB.linear() = Eigen::AngleAxisd(0.25 * U(rng), Vec3::UnitZ()).toRotationMatrix() *
+                    Eigen::AngleAxisd(0.75 * std::abs(U(rng)), axis).toRotationMatrix();
+    const Vec3 centre_B(4 * board.square_m, 2.5 * board.square_m, 0);
+    const Vec3 target_C(0.12 * U(rng) * z, 0.1 * U(rng) * z, z);
+    X_CB.translation() = target_C - X_CB.linear() * centre_B;
+    opt.seed = rng();
+    board.X_CB = X_CB;
+    const ChessboardRender r = render_chessboard(cam, board, opt, ws);
+    if (r.all_corners_in_image) out.push_back(r.image.clone());
+  }
+  return out;
 }
 
 cv::Mat render_quads_C(const CameraIntrinsics& cam, const std::vector<SceneQuad>& quads_C, const Vec3& bg_bgr,

@@ -11,33 +11,13 @@ using namespace vgrasp;
 using namespace vgrasp::vision;
 
 namespace {
-// Board views spread over the image with tilts up to ~45°, 0.45–0.8 m.
-std::vector<cv::Mat> render_views(const CameraIntrinsics& cam, int n, std::uint64_t seed, std::vector<bool>* ok = nullptr) {
-  RenderWorkspace ws;
+// Board views spread over the image with tilts up to ~45°, 0.45–0.8 m (the renderer's
+// calibration views), σ = 2 grey levels, 0.6 px blur.
+std::vector<cv::Mat> render_views(const CameraIntrinsics& cam, int n, std::uint64_t seed) {
   RenderOptions ro;
   ro.noise_sigma = 2;
   ro.blur_sigma_px = 0.6;
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> U(-1, 1);
-  std::vector<cv::Mat> out;
-  ChessboardScene cb;  // 9×6 inner corners, 25 mm: 0.25 × 0.175 m with margin
-  while (static_cast<int>(out.size()) < n) {
-    const double z = 0.6 + 0.15 * U(rng);
-    Pose X = Pose::Identity();
-    const Vec3 axis = Vec3(U(rng), U(rng), 0).normalized();
-    X.linear() = Eigen::AngleAxisd(0.25 * U(rng), Vec3::UnitZ()).toRotationMatrix() *
-                 Eigen::AngleAxisd(0.75 * std::abs(U(rng)), axis).toRotationMatrix();
-    const Vec3 centre_B(4 * cb.square_m, 2.5 * cb.square_m, 0);
-    const Vec3 target_C(0.12 * U(rng) * z, 0.1 * U(rng) * z, z);
-    X.translation() = target_C - X.linear() * centre_B;
-    ro.seed = rng();
-    cb.X_CB = X;
-    const ChessboardRender r = render_chessboard(cam, cb, ro, ws);
-    if (!r.all_corners_in_image) continue;
-    out.push_back(r.image.clone());
-  }
-  if (ok) ok->assign(out.size(), true);
-  return out;
+  return render_chessboard_views(cam, n, seed, ro);
 }
 }  // namespace
 

@@ -131,6 +131,14 @@ RenderResult render_marker_scene(const CameraIntrinsics& cam, const MarkerScene&
 ChessboardRender render_chessboard(const CameraIntrinsics& cam, const ChessboardScene& scene,
                                    const RenderOptions& opt, RenderWorkspace& ws);
 
+/// `n` views of the default board (ChessboardScene{}) as a user takes them for a
+/// calibration: 0.45–0.75 m away, tilted up to 43° about a random in-plane axis, turned
+/// up to 14°, spread over the image; only views with every inner corner inside are kept.
+/// `opt.seed` is replaced per view from a generator seeded with `seed`. Throws
+/// std::runtime_error when no pose fits the image after 50·n tries.
+std::vector<cv::Mat> render_chessboard_views(const CameraIntrinsics& cam, int n, std::uint64_t seed,
+                                             RenderOptions opt = {});
+
 /// Renders arbitrary quads given in the camera frame (background colour `bg_bgr`).
 cv::Mat render_quads_C(const CameraIntrinsics& cam, const std::vector<SceneQuad>& quads_C,
                        const Vec3& bg_bgr, const RenderOptions& opt, RenderWorkspace& ws);
