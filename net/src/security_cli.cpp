@@ -39,7 +39,13 @@ std::vector<TokenGrant> token_grants_from_flags(const std::vector<std::string>& 
 }
 
 void apply_server_security(const ServerSecurityFlags& f, ServerOptions& o) {
-  o.session.tokens = token_grants_from_flags(f.token_specs);
+  try {
+    o.session.tokens = token_grants_from_flags(f.token_specs);
+  } catch (const std::exception& e) {
+    std::string what = e.what();
+    if (f.tls.flag_prefix != "--" && what.rfind("--auth-token-file", 0) == 0) what = f.tls.flag_prefix + what.substr(2);
+    throw std::runtime_error(what);
+  }
   o.tls = server_tls_context_from_flags(f.tls);
   const bool loopback = o.bind_address == "127.0.0.1" || o.bind_address == "::1";
   if (!loopback && o.session.tokens.empty() && !f.tls.require_client_certificate)

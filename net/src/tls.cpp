@@ -68,13 +68,15 @@ void load_ca(ssl::context& ctx, const std::string& flag, const std::string& file
 }  // namespace
 
 std::shared_ptr<ssl::context> make_server_tls_context(const TlsFiles& f) {
-  if (f.certificate.empty()) throw std::runtime_error("--tls-cert: a server certificate is required for TLS");
+  const std::string& p = f.flag_prefix;
+  if (f.certificate.empty()) throw std::runtime_error(p + "tls-cert: a server certificate is required for TLS");
   auto ctx = base_context(ssl::context::tls_server);
-  load_identity(*ctx, f, "--tls-cert", "--tls-key");
+  load_identity(*ctx, f, p + "tls-cert", p + "tls-key");
   if (f.require_client_certificate && f.ca.empty())
-    throw std::runtime_error("--tls-require-client-cert needs --tls-client-ca (the CA to check client certificates against)");
+    throw std::runtime_error(p + "tls-require-client-cert needs " + p +
+                             "tls-client-ca (the CA to check client certificates against)");
   if (!f.ca.empty()) {
-    load_ca(*ctx, "--tls-client-ca", f.ca);
+    load_ca(*ctx, p + "tls-client-ca", f.ca);
     // Offer the CA's name to clients so they pick the right certificate.
     if (STACK_OF(X509_NAME)* names = SSL_load_client_CA_file(f.ca.c_str())) SSL_CTX_set_client_CA_list(ctx->native_handle(), names);
     ctx->set_verify_mode(f.require_client_certificate ? ssl::verify_peer | ssl::verify_fail_if_no_peer_cert
@@ -101,7 +103,8 @@ std::shared_ptr<ssl::context> make_client_tls_context(const TlsFiles& f) {
 std::shared_ptr<ssl::context> server_tls_context_from_flags(const TlsFiles& f) {
   if (f.server_enabled()) return make_server_tls_context(f);
   if (!f.ca.empty() || !f.private_key.empty() || f.require_client_certificate)
-    throw std::runtime_error("--tls-client-ca / --tls-key / --tls-require-client-cert need --tls-cert (the server certificate)");
+    throw std::runtime_error(f.flag_prefix + "tls-client-ca / " + f.flag_prefix + "tls-key / " + f.flag_prefix +
+                             "tls-require-client-cert need " + f.flag_prefix + "tls-cert (the server certificate)");
   return nullptr;
 }
 

@@ -33,24 +33,29 @@ struct ClientSecurityFlags {
   TlsFiles tls;
 };
 
-inline void add_server_security_flags(CLI::App& app, ServerSecurityFlags& f, ServerOptions& o) {
-  app.add_option("--auth-token-file", f.token_specs,
+/// `prefix` spells the flags of a second server in one process ("observe-" for the
+/// control client's --observe-auth-token-file and so on); "" for the process's own.
+inline void add_server_security_flags(CLI::App& app, ServerSecurityFlags& f, ServerOptions& o,
+                                      const std::string& prefix = "") {
+  const std::string p = "--" + prefix;
+  f.tls.flag_prefix = p;
+  app.add_option(p + "auth-token-file", f.token_specs,
                  "require a token in every Hello: FILE (any role) or ROLE=FILE (the token also proves the role: "
                  "control_client, operator, inspector, vision_server, player, simulator); repeatable; the file's "
                  "first line, chmod 600")
       ->allow_extra_args(false);
-  app.add_option("--tls-cert", f.tls.certificate, "serve TLS with this certificate chain (PEM; see scripts/make-certs)");
-  app.add_option("--tls-key", f.tls.private_key, "private key of --tls-cert (PEM, chmod 600)");
-  app.add_option("--tls-client-ca", f.tls.ca, "verify client certificates against this CA (PEM)");
-  app.add_flag("--tls-require-client-cert", f.tls.require_client_certificate,
-               "refuse clients without a certificate signed by --tls-client-ca");
-  app.add_option("--max-clients", o.max_clients, "admitted sessions at most; the next gets Error RESOURCE_EXHAUSTED")
+  app.add_option(p + "tls-cert", f.tls.certificate, "serve TLS with this certificate chain (PEM; see scripts/make-certs)");
+  app.add_option(p + "tls-key", f.tls.private_key, "private key of " + p + "tls-cert (PEM, chmod 600)");
+  app.add_option(p + "tls-client-ca", f.tls.ca, "verify client certificates against this CA (PEM)");
+  app.add_flag(p + "tls-require-client-cert", f.tls.require_client_certificate,
+               "refuse clients without a certificate signed by " + p + "tls-client-ca");
+  app.add_option(p + "max-clients", o.max_clients, "admitted sessions at most; the next gets Error RESOURCE_EXHAUSTED")
       ->capture_default_str();
-  app.add_option("--max-pending", o.max_pending,
+  app.add_option(p + "max-pending", o.max_pending,
                  "connections still in their TLS handshake or Hello at most; a new one pushes out the oldest")
       ->capture_default_str();
   app.add_option_function<int>(
-         "--pending-timeout-ms", [&o](int ms) { o.pending_timeout = std::chrono::milliseconds(ms); },
+         p + "pending-timeout-ms", [&o](int ms) { o.pending_timeout = std::chrono::milliseconds(ms); },
          "a connection must finish its TLS handshake and Hello within this (default 3000)")
       ->check(CLI::Range(100, 60000));
 }
