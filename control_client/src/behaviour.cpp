@@ -34,13 +34,15 @@ const char* to_string(BehaviourState s) {
     case BehaviourState::kUnreachable: return "UNREACHABLE";
     case BehaviourState::kLost: return "LOST";
     case BehaviourState::kFailed: return "FAILED";
+    case BehaviourState::kHeld: return "HELD";
+    case BehaviourState::kAborted: return "ABORTED";
   }
   return "?";
 }
 
 bool is_final(BehaviourState s) {
   return s == BehaviourState::kDone || s == BehaviourState::kUnreachable || s == BehaviourState::kLost ||
-         s == BehaviourState::kFailed;
+         s == BehaviourState::kFailed || s == BehaviourState::kAborted;
 }
 
 void RunLog::write(const json& line) {
@@ -97,8 +99,45 @@ void Behaviour::set_state(BehaviourState s, const std::string& why) {
   state_since_ = t_;
 }
 
+std::string Behaviour::hold(const std::string& why) {
+  if (finished()) return std::string("the behaviour has ended (") + to_string(state_) + ")";
+  if (state_ == BehaviourState::kHeld) return "already held";
+  held_from_ = state_;
+  robot_.stop_walking();
+  planned_steps_.clear();
+  if (log_) log_->write(merged("command", json{{"command", "stop_walking"}, {"why", "operator hold"}}));
+  set_state(BehaviourState::kHeld, "operator: " + why);
+  return {};
+}
+
+std::string Behaviour::resume(const std::string& why) {
+  if (state_ != BehaviourState::kHeld) return std::string("not held (") + to_string(state_) + ")";
+  // Time spent held counts neither as searching nor as a phase that failed to complete.
+  last_step_t_ = t_;
+  averaging_.clear();
+  boundary_planned_ = false;
+  stop_requested_ = false;
+  set_state(held_from_, "operator: " + why);
+  return {};
+}
+
+std::string Behaviour::abort(const std::string& why) {
+  if (finished()) return std::string("the behaviour has ended (") + to_string(state_) + ")";
+  robot_.stop_walking();
+  planned_steps_.clear();
+  if (log_) log_->write(merged("command", json{{"command", "stop_walking"}, {"why", "operator abort"}}));
+  set_state(BehaviourState::kAborted, "operator: " + why);
+  return {};
+}
+
+std::optional<Vec2> Behaviour::gaze_error() const {
+  if (trace_.gaze_t_s.empty() || trace_.gaze_t_s.back() < t_ - 1e-9 || trace_.gaze_searching.back()) return std::nullopt;
+  return trace_.image_error.back();
+}
+
 void Behaviour::command_steps(const std::vector<StepCommand>& steps, const std::string& why) {
   robot_.command_steps(steps);
+  planned_steps_ = steps;
   last_step_t_ = t_;
   if (!steps.empty()) trace_.steps.push_back(steps[0]);
   steps_commanded_ += 1;  // steps beyond the first are a continuation and replaced at the boundary
@@ -256,6 +295,9 @@ void Behaviour::tick(double t_s) {
     case BehaviourState::kLift:
       if (fresh) gaze_tick(rs, dt);
       reach_tick(rs);
+      break;
+    case BehaviourState::kHeld:
+      if (fresh) gaze_tick(rs, dt);  // keep the marker in view; command nothing else
       break;
     default:
       break;

@@ -25,6 +25,7 @@
 #include "vgrasp/control/safety_filter.hpp"
 #include "vgrasp/control_client/behaviour.hpp"
 #include "vgrasp/control_client/client_config.hpp"
+#include "vgrasp/control_client/observer_port.hpp"
 #include "vgrasp/control_client/robot_interface.hpp"
 #include "vgrasp/control_client/plot_data.hpp"
 #include "vgrasp/control_client/sim_robot.hpp"
@@ -77,6 +78,24 @@ int main(int argc, char** argv) {
   app.add_option("--plots", plots_dir,
                  "at the end write plot_data.json into this folder; scripts/plot-run FOLDER draws walking.png, gaze.png, "
                  "pelvis_path.png from it");
+  // The observer port: status for the DDS bridge and the operator's tools, and their commands.
+  int observe_port = -1;
+  double observe_hz = 10.0;
+  std::string robot_name = "robot";
+  net::ServerOptions observe_options;
+  net::ServerSecurityFlags observe_security;
+  app.add_option("--observe-port", observe_port,
+                 "serve the behaviour's status (ControlStatus) to observers on this port and take HOLD / RESUME / "
+                 "ABORT from operators (0 = ephemeral, printed; default: no observer port)")
+      ->check(CLI::Range(0, 65535));
+  app.add_option("--observe-bind", observe_options.bind_address, "address of the observer port (loopback by default)")
+      ->capture_default_str();
+  app.add_option("--observe-hz", observe_hz, "status messages per second to observers (besides one per state change)")
+      ->check(CLI::Range(0.5, 100.0))
+      ->capture_default_str();
+  app.add_option("--robot-name", robot_name, "this robot's name in the status (observers file it under this namespace)")
+      ->capture_default_str();
+  net::add_server_security_flags(app, observe_security, observe_options, "observe-");
   CLI11_PARSE(app, argc, argv);
 
   try {
@@ -149,6 +168,21 @@ int main(int argc, char** argv) {
     control_client::RobotInterface& robot = safety;
     control_client::Behaviour behaviour(description, config, robot, &run_log);
 
+    std::unique_ptr<control_client::ObserverPort> observers;
+    if (observe_port >= 0) {
+      observe_options.port = static_cast<std::uint16_t>(observe_port);
+      net::apply_server_security(observe_security, observe_options);
+      observers = std::make_unique<control_client::ObserverPort>(
+          io, observe_options, "control_client " + robot_name,
+          [&](const v1::ControlRequest& r) { return control_client::apply_control_request(behaviour, r); });
+      observers->start();
+      std::cout << "control_client: observer port " << observe_options.bind_address << ":" << observers->port()
+                << std::endl;
+    }
+    auto publish_status = [&] {
+      if (observers) observers->publish(control_client::make_control_status(behaviour, robot.read(), robot_name));
+    };
+
     // Progress: one line per state change, optionally a live status line.
     const bool tty = isatty(STDOUT_FILENO) != 0;
     control_client::BehaviourState reported = behaviour.state();
@@ -164,6 +198,7 @@ int main(int argc, char** argv) {
                   << control_client::to_string(reported) << (behaviour.reason().empty() ? "" : ": ") << behaviour.reason()
                   << std::endl;
         if (sim) sim->report_behaviour(control_client::to_string(reported), behaviour.reason(), behaviour.finished());
+        publish_status();
       }
       if (status_line && std::chrono::steady_clock::now() - last_status > std::chrono::milliseconds(250)) {
         last_status = std::chrono::steady_clock::now();
@@ -218,7 +253,8 @@ int main(int argc, char** argv) {
          {}, {}, {}});
 
     net::asio::signal_set signals(io, SIGINT, SIGTERM);
-    net::asio::steady_timer stop_timer(io), tick_timer(io), lockstep_timer(io), hold_timer(io), done_timer(io);
+    net::asio::steady_timer stop_timer(io), tick_timer(io), lockstep_timer(io), hold_timer(io), done_timer(io),
+        status_timer(io);
     bool stopping = false;
     auto shutdown = [&](const std::string& why) {
       if (stopping) return;
@@ -246,6 +282,11 @@ int main(int argc, char** argv) {
       lockstep_timer.cancel();
       hold_timer.cancel();
       done_timer.cancel();
+      status_timer.cancel();
+      if (observers) {
+        publish_status();
+        observers->stop();
+      }
       link.stop();
       if (sim) sim->stop();
       io.stop();
@@ -356,6 +397,21 @@ int main(int argc, char** argv) {
       stop_timer.async_wait([&](const boost::system::error_code& ec) {
         if (!ec) shutdown("--duration reached");
       });
+    }
+    std::function<void()> arm_status;
+    const auto status_period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+        std::chrono::duration<double>(1.0 / observe_hz));
+    arm_status = [&] {
+      status_timer.expires_after(status_period);
+      status_timer.async_wait([&](const boost::system::error_code& ec) {
+        if (ec || stopping) return;
+        publish_status();
+        arm_status();
+      });
+    };
+    if (observers) {
+      publish_status();
+      arm_status();
     }
     link.start();
     if (sim) sim->start();

@@ -45,6 +45,30 @@ std::string validate_step(const v1::WalkStep& s) {
 
 }  // namespace
 
+std::string validate(const v1::ControlStatus& s) {
+  std::ostringstream err;
+  if (s.state().empty() || s.state().size() > 32) err << "state: expected 1..32 characters, got " << s.state().size() << "; ";
+  if (s.reason().size() > 4096) err << "reason: expected at most 4096 characters, got " << s.reason().size() << "; ";
+  if (s.robot_name().size() > 64) err << "robot_name: expected at most 64 characters, got " << s.robot_name().size() << "; ";
+  if (!std::isfinite(s.t_s())) err << "t_s: expected a finite time, got " << s.t_s() << "; ";
+  if (s.has_robot())
+    if (const std::string p = validate(s.robot()); !p.empty()) err << "robot." << p << "; ";
+  if (s.planned_steps_size() > kMaxSteps)
+    err << "planned_steps: expected at most " << kMaxSteps << " steps, got " << s.planned_steps_size() << "; ";
+  else
+    for (int i = 0; i < s.planned_steps_size(); ++i)
+      if (const std::string p = validate_step(s.planned_steps(i)); !p.empty()) {
+        err << "planned_steps[" << i << "]." << p << "; ";
+        break;
+      }
+  if (!std::isfinite(s.gaze_error_x()) || !std::isfinite(s.gaze_error_y()) || std::abs(s.gaze_error_x()) > 1e3 ||
+      std::abs(s.gaze_error_y()) > 1e3)
+    err << "gaze_error: expected finite normalised coordinates; ";
+  if (s.has_x_wo())
+    if (const std::string p = validate_pose(s.x_wo()); !p.empty()) err << "X_WO." << p << "; ";
+  return join(err);
+}
+
 std::string validate(const v1::RobotCommand& c) {
   std::ostringstream err;
   switch (c.command_case()) {

@@ -309,6 +309,69 @@ TEST(Behaviour, TargetLostMidApproachStopsHoldsAndResumes) {
   EXPECT_EQ(sim.behaviour->state(), BehaviourState::kDone) << sim.behaviour->reason();
 }
 
+TEST(Behaviour, OperatorHoldStopsWalkingUntilResumeThenGrasps) {
+  Sim sim;
+  sim.start(box_at(1.2, 20.0, kTableZ), deg2rad(20.0));
+  double held_at = -1;
+  int steps_at_hold = -1;
+  bool walked_while_held = false, gaze_while_held = false;
+  Pose X_WB_hold = Pose::Identity();
+  std::string resume_error;
+  sim.run(300.0, [&](double t) {
+    const RobotState rs = sim.robot->read();
+    if (held_at < 0 && rs.steps_done >= 2 && !rs.standing_still) {  // mid-step
+      ASSERT_EQ(sim.behaviour->hold("test"), "");
+      EXPECT_EQ(sim.behaviour->state(), BehaviourState::kHeld);
+      EXPECT_EQ(sim.behaviour->hold("again"), "already held");
+      EXPECT_TRUE(sim.behaviour->planned_steps().empty());
+      held_at = t;
+    }
+    if (held_at > 0 && sim.behaviour->state() == BehaviourState::kHeld && t > held_at + 1.5) {
+      // The step in progress has finished; nothing more is commanded, the gaze still tracks.
+      if (steps_at_hold < 0) {
+        steps_at_hold = sim.behaviour->steps_commanded();
+        X_WB_hold = rs.X_WB;
+      }
+      walked_while_held |= !rs.standing_still || sim.behaviour->steps_commanded() != steps_at_hold ||
+                           !X_WB_hold.isApprox(rs.X_WB, 1e-12);
+      gaze_while_held |= sim.behaviour->gaze_error().has_value();
+      if (t > held_at + 20.0) resume_error = sim.behaviour->resume("test over");  // longer than search.timeout_s
+    }
+  });
+  ASSERT_GT(held_at, 0);
+  EXPECT_EQ(resume_error, "");
+  EXPECT_FALSE(walked_while_held);
+  EXPECT_TRUE(gaze_while_held);
+  EXPECT_EQ(sim.behaviour->state(), BehaviourState::kDone) << sim.behaviour->reason();
+  EXPECT_NE(sim.behaviour->resume("late"), "") << "resume without a hold";
+}
+
+TEST(Behaviour, OperatorAbortEndsTheRunWithoutFurtherCommands) {
+  Sim sim;
+  sim.start(box_at(1.2, 20.0, kTableZ), deg2rad(20.0));
+  int steps_at_abort = -1;
+  sim.run(300.0, [&](double) {
+    const RobotState rs = sim.robot->read();
+    if (steps_at_abort < 0 && rs.steps_done >= 1 && !rs.standing_still) {
+      EXPECT_EQ(sim.behaviour->abort("test"), "");
+      steps_at_abort = sim.behaviour->steps_commanded();
+    }
+  });
+  ASSERT_GE(steps_at_abort, 0);
+  EXPECT_EQ(sim.behaviour->state(), BehaviourState::kAborted);
+  EXPECT_TRUE(sim.behaviour->finished());
+  EXPECT_EQ(sim.behaviour->steps_commanded(), steps_at_abort);
+  EXPECT_FALSE(sim.behaviour->gripper_closed_commanded());
+  for (int i = 0; i < 400; ++i) {  // the step in progress finishes; the robot then stands
+    sim.robot->step(0.01);
+    sim.behaviour->tick(sim.robot->read().t_s);
+  }
+  EXPECT_TRUE(sim.robot->read().standing_still);
+  EXPECT_EQ(sim.behaviour->steps_commanded(), steps_at_abort);
+  EXPECT_NE(sim.behaviour->hold("after the end"), "");
+  EXPECT_NE(sim.behaviour->abort("twice"), "");
+}
+
 TEST(Behaviour, GripperNeverClosesWhenTheArmDoesNotReachTheVerifiedGrasp) {
   Sim sim;
   sim.start(box_at(1.2, 20.0, kTableZ), deg2rad(20.0));

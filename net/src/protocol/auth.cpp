@@ -83,6 +83,7 @@ std::uint64_t request_id_of(const v1::Envelope& e) {
   switch (e.payload_case()) {
     case v1::Envelope::kSetTarget: return e.set_target().request_id();
     case v1::Envelope::kModelRequest: return e.model_request().request_id();
+    case v1::Envelope::kControlRequest: return e.control_request().request_id();
     default: return 0;
   }
 }

@@ -41,9 +41,13 @@
 
 namespace vgrasp::control_client {
 
-enum class BehaviourState { kWaitTarget, kTrack, kApproach, kSearch, kReach, kClose, kLift, kDone, kUnreachable, kLost, kFailed };
+enum class BehaviourState {
+  kWaitTarget, kTrack, kApproach, kSearch, kReach, kClose, kLift, kDone, kUnreachable, kLost, kFailed,
+  kHeld,     ///< an operator stopped it (hold()): the step in progress finishes, nothing new is commanded
+  kAborted,  ///< an operator ended it (abort())
+};
 const char* to_string(BehaviourState s);
-/// DONE, UNREACHABLE, LOST, FAILED: the behaviour has ended (tick() only holds).
+/// DONE, UNREACHABLE, LOST, FAILED, ABORTED: the behaviour has ended (tick() only holds).
 bool is_final(BehaviourState s);
 
 /// One valid FOUND observation of the marker.
@@ -94,8 +98,22 @@ class Behaviour {
   /// One control tick at robot time `t_s` (monotone): reads the robot, decides, commands.
   void tick(double t_s);
 
+  /// The operator's commands (the control client's observer port, ControlRequest):
+  /// hold() stops walking (the step in progress finishes) and commands nothing further
+  /// but the gaze until resume(), which returns to the state held; abort() stops walking
+  /// and ends the behaviour in ABORTED. Each returns empty when done, else why not (the
+  /// behaviour has ended; resume without a hold; hold while held).
+  std::string hold(const std::string& why);
+  std::string resume(const std::string& why);
+  std::string abort(const std::string& why);
+
   BehaviourState state() const { return state_; }
   bool finished() const { return is_final(state_); }
+  /// The steps of the newest step command (the first is under way or next).
+  const std::vector<StepCommand>& planned_steps() const { return planned_steps_; }
+  /// The gaze's newest image error s (normalised image coordinates of the predicted
+  /// marker), when the last tick servoed on it.
+  std::optional<Vec2> gaze_error() const;
   const std::string& reason() const { return reason_; }     ///< why the last state change
   int steps_commanded() const { return steps_commanded_; }
   /// Observations ignored by the jump gate (behaviour.jump_gate_m).
@@ -175,6 +193,8 @@ class Behaviour {
   double last_step_t_ = 0.0;          ///< when the last step was commanded (or APPROACH began)
   bool boundary_planned_ = false;
   bool stop_requested_ = false;
+  std::vector<StepCommand> planned_steps_;
+  BehaviourState held_from_ = BehaviourState::kTrack;  ///< the state hold() left
 
   // Grasp.
   std::optional<control::GraspDecision> decision_;

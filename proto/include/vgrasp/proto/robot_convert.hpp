@@ -16,6 +16,8 @@ namespace vgrasp::proto {
 std::string validate(const v1::RobotCommand& c);
 /// Finite values and the right counts (2 neck, 6 arm), unit quaternion, t_s >= 0.
 std::string validate(const v1::RobotState& s);
+/// Empty when the control client's status is usable (its robot state, steps and pose too).
+std::string validate(const v1::ControlStatus& s);
 /// Sizes 1..8192 px and data.size() == width * height * 3.
 std::string validate(const v1::SimCameraFrame& f);
 std::string validate(const v1::SimAdvance& a);
