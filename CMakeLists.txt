@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(vgrasp VERSION 0.1.0 LANGUAGES CXX)
+project(vgrasp VERSION 0.1.0 LANGUAGES C CXX)  # C: the DDS types idlc generates
 
 # vgrasp: a vision-guided humanoid reach-and-grasp stack (vision server, control
 # client, inspection CLI) plus human-assisted stereo modelling. See README.md.
@@ -35,6 +35,7 @@ find_package(CLI11 REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(TinyGLTF REQUIRED)
+find_package(CycloneDDS 0.10 REQUIRED)
 endif()
 
 add_subdirectory(common)
@@ -51,6 +52,7 @@ add_subdirectory(inspect)
 add_subdirectory(calibrate)
 add_subdirectory(detect)
 add_subdirectory(model)
+add_subdirectory(dds_bridge)
 endif()
 
 if(VGRASP_FUZZ)

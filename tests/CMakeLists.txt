@@ -92,3 +92,12 @@ if(NOT VGRASP_COMMON_ONLY AND EXISTS /usr/bin/python3)
     set_tests_properties(closed_loop_${scenario} PROPERTIES LABELS integration TIMEOUT 300 RUN_SERIAL TRUE)
   endforeach()
 endif()
+
+if(NOT VGRASP_COMMON_ONLY)
+  # dds_bridge: conversions and the wire bytes (in-process, loopback-only DDS), the ROS 2
+  # interface package against the IDL.
+  vgrasp_add_tests(GLOB ${CMAKE_CURRENT_SOURCE_DIR}/dds_bridge/*_test.cpp DEPS vgrasp::dds_bridge_lib LABELS unit TIMEOUT 60)
+  # Vision servers, bridges, a control client and DDS subscribers as processes on one domain.
+  add_test(NAME dds_bridge_processes COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/dds_bridge_test.py ${PROJECT_BINARY_DIR})
+  set_tests_properties(dds_bridge_processes PROPERTIES LABELS integration TIMEOUT 180 RUN_SERIAL TRUE)
+endif()
