@@ -49,6 +49,9 @@ int main(int argc, char** argv) {
   app.add_option("--fps", o.source_options.fps, "frame pacing for synthetic and file sources (0 = flat out)")
       ->capture_default_str();
   app.add_flag("--loop", o.source_options.loop, "restart video / image sources at their end");
+  app.add_option("--image-max-rate-hz", o.images.max_rate_hz,
+                 "camera images (JPEG) for clients that ask (ImageRequest): at most this many per second each")
+      ->capture_default_str();
   app.add_option("--max-surround-change", o.marker.detector.max_surround_change,
                  "reject a square whose surround differs along one edge by this fraction of its contrast (an occluder's "
                  "edge); 0.3 for photos of markers with a margin, 0 = off (default: a marker as wide as its face)")

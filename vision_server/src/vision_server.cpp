@@ -55,7 +55,8 @@ class OperatorWindow {
 // Who may command the vision server (docs/security.md).
 VisionServerOptions with_permissions(VisionServerOptions o) {
   o.server.permissions.allow(v1::Envelope::kSetTarget, {v1::ROLE_CONTROL_CLIENT, v1::ROLE_OPERATOR})
-      .allow(v1::Envelope::kModelRequest, {v1::ROLE_OPERATOR});
+      .allow(v1::Envelope::kModelRequest, {v1::ROLE_OPERATOR})
+      .allow(v1::Envelope::kImageRequest, {v1::ROLE_CONTROL_CLIENT, v1::ROLE_OPERATOR, v1::ROLE_INSPECTOR});
   return o;
 }
 
@@ -87,6 +88,10 @@ VisionServer::VisionServer(asio::io_context& io, VisionServerOptions options)
     if (!options_.stereo_calibration_path.empty()) rig = io::load_stereo_calibration(options_.stereo_calibration_path);
     modelling_ = std::make_unique<ModellingService>(io_, std::move(rig), options_.model_queue, options_.model_limits);
   }
+  if (!(options_.images.max_rate_hz > 0 && options_.images.max_rate_hz <= 1000))
+    throw std::runtime_error("--image-max-rate-hz: expected 0..1000 Hz (exclusive of 0), got " +
+                             std::to_string(options_.images.max_rate_hz));
+  images_ = std::make_unique<ImageStreamer>(io_, options_.images);
 }
 
 VisionServer::~VisionServer() {
@@ -176,6 +181,23 @@ void VisionServer::on_client_message(const net::Session::Ptr& s, const v1::Envel
     case v1::Envelope::kSetTarget:
       handle_set_target(s, e.set_target());
       return;
+    case v1::Envelope::kImageRequest: {
+      v1::Envelope reply;
+      double granted = 0;
+      const std::string problem = images_->subscribe(s, e.image_request(), granted);
+      if (problem.empty()) {
+        reply.mutable_ack()->set_request_id(e.image_request().request_id());
+        reply.mutable_ack()->set_detail(granted > 0 ? fmt::format("images at {:g} Hz", granted) : "images stopped");
+        log::info("client {}: {}", s->peer(), reply.ack().detail());
+      } else {
+        auto* err = reply.mutable_error();
+        err->set_code(v1::INVALID_ARGUMENT);
+        err->set_message("ImageRequest: " + problem);
+        err->set_request_id(e.image_request().request_id());
+      }
+      s->send(reply);
+      return;
+    }
     case v1::Envelope::kModelRequest:
       if (modelling_) return modelling_->submit(s, e.model_request());
       [[fallthrough]];
@@ -279,6 +301,7 @@ void VisionServer::pipeline_loop() {
     if (st.display) st.display->show(frame->bgr, *camera, d, options_.marker.marker_side_m);
     annotate(st, *frame, *camera, d);
     publish(st, *frame, *camera, d);
+    images_->offer(frame->bgr, st.seq, frame->capture_time_ns, camera->frame_id);
   }
 }
 

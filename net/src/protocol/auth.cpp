@@ -84,6 +84,7 @@ std::uint64_t request_id_of(const v1::Envelope& e) {
     case v1::Envelope::kSetTarget: return e.set_target().request_id();
     case v1::Envelope::kModelRequest: return e.model_request().request_id();
     case v1::Envelope::kControlRequest: return e.control_request().request_id();
+    case v1::Envelope::kImageRequest: return e.image_request().request_id();
     default: return 0;
   }
 }

@@ -11,8 +11,8 @@ std::map<v1::Envelope::PayloadCase, std::size_t> default_payload_limits() {
     const auto* field = v1::Envelope::descriptor()->FindFieldByNumber(n);
     if (!field) continue;
     const auto payload = static_cast<v1::Envelope::PayloadCase>(n);
-    if (payload == v1::Envelope::kSimCameraFrame || payload == v1::Envelope::kModelRequest ||
-        payload == v1::Envelope::kModelResult)
+    if (payload == v1::Envelope::kSimCameraFrame || payload == v1::Envelope::kCameraImage ||
+        payload == v1::Envelope::kModelRequest || payload == v1::Envelope::kModelResult)
       continue;
     m[payload] = small;
   }

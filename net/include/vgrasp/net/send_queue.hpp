@@ -16,7 +16,7 @@ namespace vgrasp::net {
 
 using Frame = std::shared_ptr<const std::string>;
 
-enum class Conflation : std::uint8_t { kNone = 0, kObservation = 1, kHeartbeat = 2 };
+enum class Conflation : std::uint8_t { kNone = 0, kObservation = 1, kHeartbeat = 2, kImage = 3 };
 
 class SendQueue {
  public:

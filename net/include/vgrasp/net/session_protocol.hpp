@@ -26,7 +26,7 @@
 
 namespace vgrasp::net {
 
-/// 64 KiB for every payload but the camera frame and the modelling messages.
+/// 64 KiB for every payload but the camera frames and images and the modelling messages.
 std::map<v1::Envelope::PayloadCase, std::size_t> default_payload_limits();
 
 struct ProtocolOptions {

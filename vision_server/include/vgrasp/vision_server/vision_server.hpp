@@ -14,6 +14,7 @@
 
 #include "vgrasp/io/model_inputs.hpp"
 #include "vgrasp/net/server.hpp"
+#include "vgrasp/vision_server/image_streamer.hpp"
 #include "vgrasp/vision_server/modelling_service.hpp"
 #include "vgrasp/vision/marker_detector.hpp"
 #include "vgrasp/vision/naive_pipeline.hpp"
@@ -47,6 +48,7 @@ struct VisionServerOptions {
   /// Hold the source until this many clients are connected (--wait-clients): a file
   /// source's first frames are then not processed before anyone listens. 0 = start at once.
   std::size_t wait_for_clients = 0;
+  ImageStreamerOptions images;           ///< camera images for clients that send ImageRequest
 };
 
 struct VisionServerStats {
@@ -72,6 +74,7 @@ class VisionServer {
   std::uint16_t port() const { return server_.port(); }
   const VisionServerStats& stats() const { return stats_; }
   net::Server& server() { return server_; }
+  const ImageStreamer& images() const { return *images_; }
   vision::HsvRange current_range() const;
   /// Called on the io thread when the source has no more frames (or max_frames reached).
   std::function<void()> on_source_end;
@@ -112,6 +115,7 @@ class VisionServer {
   VisionServerStats stats_;
   std::shared_ptr<bool> alive_ = std::make_shared<bool>(true);
   std::unique_ptr<ModellingService> modelling_;
+  std::unique_ptr<ImageStreamer> images_;  ///< its thread joins before the members above go
 };
 
 }  // namespace vgrasp::vision_server

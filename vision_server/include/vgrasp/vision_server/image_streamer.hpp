@@ -1,0 +1,70 @@
+#pragma once
+// The camera images for clients that ask for them (ImageRequest): the pipeline thread
+// offers each frame (a reference, no copy), a thread of its own JPEG-encodes the newest
+// one for every subscriber that is due (once per quality and size, shared between
+// subscribers), and the io thread sends it with Conflation::kImage, so a slow client has
+// at most one image waiting and neither it nor the encoder ever holds up the pipeline.
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+
+#include <opencv2/core.hpp>
+
+#include "vgrasp/net/session.hpp"
+
+namespace vgrasp::vision_server {
+
+struct ImageStreamerOptions {
+  double max_rate_hz = 15.0;   ///< --image-max-rate-hz: no client gets more
+  int default_quality = 80;
+};
+
+class ImageStreamer {
+ public:
+  ImageStreamer(net::asio::io_context& io, ImageStreamerOptions options);
+  ~ImageStreamer();  ///< joins the encoder thread
+  ImageStreamer(const ImageStreamer&) = delete;
+  ImageStreamer& operator=(const ImageStreamer&) = delete;
+
+  /// Io thread. Empty when `r` is usable (`granted_hz` says the rate given), else why not.
+  std::string subscribe(const net::Session::Ptr& s, const v1::ImageRequest& r, double& granted_hz);
+  /// Pipeline thread: the newest frame (a shared reference; the source must not write into it again).
+  void offer(const cv::Mat& bgr, std::uint64_t frame_sequence, std::int64_t capture_time_ns, const std::string& frame_id);
+
+  std::uint64_t encoded() const { return encoded_; }
+  std::uint64_t sent() const { return *sent_; }
+  std::size_t subscribers() const;
+
+ private:
+  struct Subscriber {
+    std::weak_ptr<net::Session> session;
+    std::chrono::steady_clock::duration period{};
+    std::chrono::steady_clock::time_point next_due{};
+    int quality = 80;
+    int max_width = 0;
+  };
+  void run();
+
+  net::asio::io_context& io_;
+  ImageStreamerOptions options_;
+  mutable std::mutex mutex_;
+  std::condition_variable wake_;
+  std::map<const net::Session*, Subscriber> subscribers_;
+  cv::Mat frame_;
+  std::uint64_t frame_sequence_ = 0, encoded_sequence_ = 0;
+  std::int64_t capture_time_ns_ = 0;
+  std::string frame_id_;
+  bool stop_ = false;
+  std::atomic<std::uint64_t> encoded_{0};
+  /// Shared with the sends posted to the io thread, which may run after this is gone.
+  std::shared_ptr<std::atomic<std::uint64_t>> sent_ = std::make_shared<std::atomic<std::uint64_t>>(0);
+  std::thread thread_;
+};
+
+}  // namespace vgrasp::vision_server
