@@ -75,9 +75,10 @@ struct Bridge::Impl {
     std::unique_ptr<net::ReconnectingClient> client;
     PendingRequests pending;
     // Camera.
-    Entity w_marker, w_pose, w_pose_cov, w_info, r_set_target;
+    Entity w_marker, w_pose, w_pose_cov, w_info, w_image, r_set_target;
     RosMarker marker;
     RosCameraInfo info;
+    RosCompressedImage image;
     // Robot / control.
     Entity w_behaviour, w_joints, r_command;
     RosBehaviour behaviour;
@@ -165,6 +166,9 @@ struct Bridge::Impl {
     l.w_pose_cov =
         writer(&geometry_msgs_msg_dds__PoseWithCovarianceStamped__desc, dds_topic(ns, "marker_pose_cov"), stream);
     l.w_info = writer(&sensor_msgs_msg_dds__CameraInfo__desc, dds_topic(ns, "camera_info"), latched_qos());
+    if (options.image_rate_hz > 0)
+      l.w_image = writer(&sensor_msgs_msg_dds__CompressedImage__desc, dds_topic(ns, "image_raw/compressed"),
+                         sensor_qos(lease_ns(), 0));
     l.w_result = writer(&vgrasp_msgs_msg_dds__CommandResult__desc, dds_topic(ns, "command_result"), command_qos());
     l.r_set_target = reader(&vgrasp_msgs_msg_dds__SetTarget__desc, dds_topic(ns, "set_target"), command_qos());
     connect(l, hello(true));
@@ -201,10 +205,19 @@ struct Bridge::Impl {
     net::ClientOptions co = options.client;
     co.server = l.up.endpoint;
     net::ReconnectingClient::Handlers handlers;
-    handlers.on_connected = [this, &l](const net::Session::Ptr&) {
+    handlers.on_connected = [this, &l](const net::Session::Ptr& s) {
       l.stats.connected = true;
       ++l.stats.connections;
       log::info("{}: connected to {}", l.up.ros_namespace, l.up.endpoint.to_string());
+      if (l.kind == Link::Kind::kCamera && options.image_rate_hz > 0) {
+        v1::Envelope e;
+        auto* r = e.mutable_image_request();
+        r->set_request_id(0);
+        r->set_max_rate_hz(options.image_rate_hz);
+        r->set_max_width_px(options.image_max_width_px);
+        r->set_jpeg_quality(options.image_quality);
+        s->send(e);
+      }
     };
     handlers.on_disconnected = [&l](const std::string& why) {
       if (l.stats.connected) log::warn("{}: lost {}: {}", l.up.ros_namespace, l.up.endpoint.to_string(), why);
@@ -220,7 +233,7 @@ struct Bridge::Impl {
   }
 
   void assert_alive(Link& l) {
-    for (const Entity* w : {&l.w_marker, &l.w_pose, &l.w_pose_cov, &l.w_behaviour, &l.w_joints})
+    for (const Entity* w : {&l.w_marker, &l.w_pose, &l.w_pose_cov, &l.w_image, &l.w_behaviour, &l.w_joints})
       if (*w) dds_assert_liveliness(w->get());
   }
 
@@ -259,6 +272,16 @@ struct Bridge::Impl {
           dds_assert_liveliness(l.w_pose_cov.get());
         }
         ++l.stats.messages;
+        return;
+      }
+      case v1::Envelope::kCameraImage: {
+        if (l.kind != Link::Kind::kCamera || !l.w_image) return;
+        const auto& img = e.camera_image();
+        if (img.format() != "jpeg" || img.data().empty() || img.capture_time_ns() <= 0)
+          return invalid(l, "CameraImage", "expected a non-empty JPEG with its capture time");
+        to_ros(img, camera_frame_id(l.up.ros_namespace), to_local(img.capture_time_ns()), l.image);
+        dds_write(l.w_image.get(), &l.image.msg);
+        ++l.stats.images;
         return;
       }
       case v1::Envelope::kControlStatus: {

@@ -149,6 +149,16 @@ Subscription subscribe_topic(dds_entity_t participant, const std::string& name, 
           return json{{"transforms", a}};
         },
         topics);
+  if (leaf == "compressed")
+    return subscribe<sensor_msgs_msg_dds__CompressedImage_>(
+        participant, &sensor_msgs_msg_dds__CompressedImage__desc, name, stream,
+        [](const auto& m) {
+          // The image itself is not printed: its size, and whether it starts like a JPEG.
+          const bool jpeg = m.data._length > 3 && m.data._buffer[0] == 0xFF && m.data._buffer[1] == 0xD8;
+          return json{{"header", header(m.header)}, {"format", m.format ? m.format : ""}, {"bytes", m.data._length},
+                      {"jpeg_signature", jpeg}};
+        },
+        topics);
   if (leaf == "command_result")
     return subscribe<vgrasp_msgs_msg_dds__CommandResult_>(
         participant, &vgrasp_msgs_msg_dds__CommandResult__desc, name, command_qos(),
@@ -156,7 +166,7 @@ Subscription subscribe_topic(dds_entity_t participant, const std::string& name, 
         topics);
   throw std::invalid_argument("--topic " + name +
                               ": expected a topic ending in marker, marker_pose, marker_pose_cov, camera_info, behaviour, "
-                              "joint_states, tf or command_result");
+                              "joint_states, tf, image_raw/compressed or command_result");
 }
 
 /// One line for a person: the topic, the frame, the position and the age of the stamp.

@@ -37,6 +37,13 @@ int main(int argc, char** argv) {
   app.add_option("--deadline-ms", deadline_ms, "deadline offered on the stream topics")
       ->check(CLI::Range(10, 60000))
       ->capture_default_str();
+  app.add_option("--image-rate-hz", o.image_rate_hz,
+                 "also publish each camera's images (sensor_msgs/CompressedImage, JPEG) at this rate (0 = none)")
+      ->check(CLI::Range(0.0, 60.0))
+      ->capture_default_str();
+  app.add_option("--image-max-width", o.image_max_width_px, "scale the images down to at most this width (0 = full size)");
+  app.add_option("--image-quality", o.image_quality, "JPEG quality 1..100 (0 = the vision server's default)")
+      ->check(CLI::Range(0, 100));
   app.add_option("--name", o.name, "name sent in Hello")->capture_default_str();
   app.add_option("--robot-description", description_file, "robot description YAML (joint names, the neck chain)");
   app.add_option("--duration", duration_s, "exit after this many seconds (0 = until SIGINT/SIGTERM)");
@@ -77,8 +84,9 @@ int main(int argc, char** argv) {
     net::asio::steady_timer stop_timer(io);
     auto shutdown = [&](const std::string& why) {
       for (const auto& s : bridge.stats())
-        log::info("{} ({}): {} messages published, {} invalid dropped, {} commands forwarded, {} refused, {} connections",
-                  s.ros_namespace, s.endpoint, s.messages, s.invalid, s.commands, s.refused, s.connections);
+        log::info("{} ({}): {} messages and {} images published, {} invalid dropped, {} commands forwarded, {} refused, "
+                  "{} connections",
+                  s.ros_namespace, s.endpoint, s.messages, s.images, s.invalid, s.commands, s.refused, s.connections);
       log::info("shutting down: {}", why);
       bridge.stop();
       signals.cancel();

@@ -137,6 +137,19 @@ void to_ros(const v1::CameraInfo& info, const std::string& frame_id, std::int64_
     for (int c = 0; c < 4; ++c) m.p[r * 4 + c] = c < 3 ? K[r * 3 + c] : 0.0;
 }
 
+void to_ros(const v1::CameraImage& image, const std::string& frame_id, std::int64_t stamp_ns, RosCompressedImage& out) {
+  out.frame_id = frame_id;
+  out.format = image.format();
+  out.data = image.data();
+  auto& m = out.msg;
+  m = {};
+  set_header(m.header, out.frame_id, stamp_ns);
+  m.format = c_str(out.format);
+  m.data._length = m.data._maximum = static_cast<std::uint32_t>(out.data.size());
+  m.data._buffer = reinterpret_cast<std::uint8_t*>(out.data.data());
+  m.data._release = false;
+}
+
 void to_ros(const v1::RobotState& state, const control::RobotDescription& description, std::int64_t stamp_ns,
             RosJointState& out) {
   out.names.clear();

@@ -5,7 +5,7 @@ Cyclone's own configuration (no multicast, unicast discovery on 127.0.0.1):
 * three vision servers (synthetic sources), two bridges (one serves robots r1 and r2,
   the other r3), one subscriber (dds_tool, written against the ROS 2 IDL types only):
   all three marker_pose streams arrive under their own namespaces and optical frames,
-  fresh, with the ROS 2 type names;
+  fresh, with the ROS 2 type names; r1's camera images arrive as JPEGs;
 * SIGKILL of the second vision server: the liveliness of r2's topics lapses, r1's and
   r3's stay alive and keep streaming;
 * a DDS SetTarget reaches the right vision server (its log and the CommandResult say
@@ -124,12 +124,14 @@ for i in (1, 2, 3):
 
 start("bridge_a", [BRIDGE, "--camera", "r1/head=127.0.0.1:" + ports[0], "--camera", "r2/head=127.0.0.1:" + ports[1],
                    "--auth-token-file", upstream_token, "--command-token-file", command_token,
-                   "--liveliness-ms", "1000"] + dds)
+                   "--liveliness-ms", "1000", "--image-rate-hz", "5", "--image-max-width", "320"] + dds)
 start("bridge_b", [BRIDGE, "--camera", "r3/head=127.0.0.1:" + ports[2], "--liveliness-ms", "1000"] + dds)
 wait_for("bridge_a", "dds_bridge: ready")
 wait_for("bridge_b", "dds_bridge: ready")
 topics = ["rt/r%d/head/marker_pose" % i for i in (1, 2, 3)]
-echo = start("echo", [TOOL] + dds + ["echo", "--duration", "30"] + sum((["--topic", t] for t in topics), []))
+image_topic = "rt/r1/head/image_raw/compressed"
+echo = start("echo", [TOOL] + dds + ["echo", "--duration", "30", "--topic", image_topic] +
+             sum((["--topic", t] for t in topics), []))
 
 
 def poses(topic):
@@ -137,7 +139,11 @@ def poses(topic):
 
 
 end = time.time() + 20
-while time.time() < end and not all(len(poses(t)) >= 10 for t in topics):
+def images():
+    return [l for l in lines("echo") if l.get("topic") == image_topic and "event" not in l]
+
+
+while time.time() < end and not (all(len(poses(t)) >= 10 for t in topics) and len(images()) >= 3):
     time.sleep(0.1)
 for i, t in enumerate(topics, 1):
     got = poses(t)
@@ -153,7 +159,11 @@ for i, t in enumerate(topics, 1):
     z = [p["pose"]["position"][2] for p in got]
     if not all(0.2 < v < 5.0 for v in z):
         fail("%s: marker distances %s" % (t, z[:5]))
-print("three streams: %s poses" % [len(poses(t)) for t in topics])
+jpegs = images()
+if len(jpegs) < 3 or not all(i["jpeg_signature"] and i["format"] == "jpeg" for i in jpegs) or \
+        any(i["header"]["frame_id"] != "r1/head_optical_frame" for i in jpegs):
+    fail("%s: %s" % (image_topic, jpegs[:3]))
+print("three streams: %s poses; %d JPEG images on %s" % ([len(poses(t)) for t in topics], len(jpegs), image_topic))
 
 # SIGKILL the second vision server: only r2's liveliness lapses.
 kill_ns = time.time_ns()

@@ -8,6 +8,7 @@
 //   rt/NS/marker_pose       geometry_msgs/PoseStamped      X_CO, FOUND frames only
 //   rt/NS/marker_pose_cov   geometry_msgs/PoseWithCovarianceStamped
 //   rt/NS/camera_info       sensor_msgs/CameraInfo         reliable, transient local
+//   rt/NS/image_raw/compressed  sensor_msgs/CompressedImage  JPEG, with --image-rate-hz only
 //   rt/NS/set_target        vgrasp_msgs/SetTarget          subscribed: forwarded as SetTarget
 //   rt/NS/command_result    vgrasp_msgs/CommandResult      the server's Ack or Error, or the refusal
 // Per robot R (from a control client's observer port, or a robot's RobotState):
@@ -58,6 +59,11 @@ struct BridgeOptions {
   std::chrono::milliseconds liveliness_lease{1000};
   std::chrono::milliseconds deadline{1000};
   std::chrono::milliseconds command_poll{20};
+  /// > 0: ask each vision server for its images (ImageRequest) at this rate and publish
+  /// them as sensor_msgs/CompressedImage; 0: no images.
+  double image_rate_hz = 0;
+  std::uint32_t image_max_width_px = 0;  ///< 0 = full size
+  std::uint32_t image_quality = 0;       ///< 0 = the server's default
   control::RobotDescription description = control::suralp_description();
 };
 
@@ -66,6 +72,7 @@ struct UpstreamStats {
   bool connected = false;
   std::uint64_t connections = 0;
   std::uint64_t messages = 0;      ///< observations / statuses / states published
+  std::uint64_t images = 0;        ///< camera images published
   std::uint64_t invalid = 0;       ///< failed validation: dropped
   std::uint64_t commands = 0;      ///< forwarded upstream
   std::uint64_t refused = 0;       ///< refused by the bridge (no token, wrong token, invalid)

@@ -63,6 +63,15 @@ struct RosCameraInfo {
 /// ROS's plumb_bob (k1 k2 p1 p2 k3) for up to five coefficients, rational_polynomial for eight.
 void to_ros(const v1::CameraInfo& info, const std::string& frame_id, std::int64_t stamp_ns, RosCameraInfo& out);
 
+struct RosCompressedImage {
+  std::string frame_id, format;
+  std::string data;
+  sensor_msgs_msg_dds__CompressedImage_ msg{};
+};
+/// "jpeg" as image_transport's compressed plugin names it ("jpeg" alone: no colour
+/// conversion named, the encoder's BGR order as OpenCV writes JPEG).
+void to_ros(const v1::CameraImage& image, const std::string& frame_id, std::int64_t stamp_ns, RosCompressedImage& out);
+
 struct RosJointState {
   std::vector<std::string> names;
   std::vector<char*> name_ptrs;
