@@ -71,8 +71,10 @@ void expect_bytes(const std::vector<unsigned char>& got, const std::vector<unsig
   EXPECT_LE(padding, 3u) << "more than alignment padding at the end";
   EXPECT_EQ((got.size() - 4) % 4, 0u);
   EXPECT_EQ(got[3], padding) << "encapsulation options: the padding count";
-  for (std::size_t i = 0; i < want.size(); ++i)
-    if (i != 3) ASSERT_EQ(got[i], want[i]) << "byte " << i;
+  for (std::size_t i = 0; i < want.size(); ++i) {
+    if (i == 3) continue;
+    ASSERT_EQ(got[i], want[i]) << "byte " << i;
+  }
 }
 
 TEST(WireFormat, PoseStampedIsRos2sXcdr1Layout) {
