@@ -53,6 +53,7 @@ add_subdirectory(calibrate)
 add_subdirectory(detect)
 add_subdirectory(model)
 add_subdirectory(dds_bridge)
+add_subdirectory(console)
 endif()
 
 if(VGRASP_FUZZ)

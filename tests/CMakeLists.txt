@@ -101,3 +101,12 @@ if(NOT VGRASP_COMMON_ONLY)
   add_test(NAME dds_bridge_processes COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/dds_bridge_test.py ${PROJECT_BINARY_DIR})
   set_tests_properties(dds_bridge_processes PROPERTIES LABELS integration TIMEOUT 180 RUN_SERIAL TRUE)
 endif()
+
+if(NOT VGRASP_COMMON_ONLY AND TARGET console_web AND EXISTS /usr/bin/chromium)
+  # The operator console in a real browser (chromium headless, puppeteer-core from npm)
+  # against robot_sim, vision_server, the console and control_client on loopback.
+  find_program(NODE node REQUIRED)
+  add_test(NAME console_browser
+    COMMAND ${NODE} ${PROJECT_SOURCE_DIR}/console/web/test/console_test.mjs ${PROJECT_BINARY_DIR} ${PROJECT_BINARY_DIR}/console_screenshots)
+  set_tests_properties(console_browser PROPERTIES LABELS integration TIMEOUT 300 RUN_SERIAL TRUE)
+endif()

@@ -1,0 +1,69 @@
+#pragma once
+// The operator console's process side: a protocol client of one vision server (observations,
+// camera info, JPEG images at the rate the operator chooses) and of one control client's
+// observer port (behaviour, robot state), and an HTTP + WebSocket server (Boost.Beast) that
+// serves the page (static files from one folder) and streams all of it to every browser.
+// A browser commands (the thesis's click, an HSV range, hold / resume / abort) only after
+// it presented the console's token; the console forwards with its own credentials, and the
+// upstream server decides by its roles. Nothing a browser does can slow the vision server:
+// images come at the console's request rate, conflated per browser (the newest waits, never
+// a backlog), as are observations and status.
+//
+// Browser protocol (WebSocket /ws, JSON text frames; each image a binary frame right after
+// its {"type":"image"} text frame):
+//   console -> page: hello {needs_token, read_only, version}, auth {ok, detail}, links
+//     {vision, control}, camera_info {...CameraInfo}, observation {...MarkerObservation},
+//     image {frame_sequence, width_px, height_px, scale, capture_time_ns}, status
+//     {...ControlStatus, chains: [{name, points_W: [[x,y,z],...]}], marker_W}, reply {id, ok, detail}
+//   page -> console: auth {token}, pick {id, u, v, radius}, hsv {id, range: [6]},
+//     control {id, action: hold|resume|abort}, image_rate {hz}
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "vgrasp/control/robot_description.hpp"
+#include "vgrasp/net/client.hpp"
+
+namespace vgrasp::console {
+
+struct ConsoleOptions {
+  std::string bind_address = "127.0.0.1";  ///< loopback by default
+  std::uint16_t port = 0;                  ///< 0 = ephemeral (port())
+  std::string web_dir;                     ///< the built page: index.html, console.js, console.css
+  std::optional<net::Endpoint> vision;     ///< a vision server
+  std::optional<net::Endpoint> control;    ///< a control client's observer port
+  net::ClientOptions vision_client, control_client;  ///< TLS, back-off (server replaced)
+  std::string vision_token, control_token;            ///< upstream tokens (role operator when set)
+  std::string console_token;  ///< browsers must present it to command; empty: the console is read only
+  double image_rate_hz = 10.0;  ///< images asked of the vision server (<= 15 by default: --image-rate-hz)
+  std::uint32_t image_max_width_px = 0;
+  std::size_t max_browsers = 16;
+  std::string name = "console";
+  control::RobotDescription description = control::suralp_description();
+};
+
+struct ConsoleStats {
+  std::uint64_t browsers = 0;            ///< WebSocket sessions opened
+  std::uint64_t http_requests = 0;
+  std::uint64_t images_in = 0, images_out = 0, images_replaced = 0;
+  std::uint64_t commands = 0, refused = 0;
+};
+
+class Console {
+ public:
+  /// Binds (throws std::runtime_error naming the address) and lists the web folder.
+  Console(net::asio::io_context& io, ConsoleOptions options);
+  ~Console();
+  void start();
+  void stop();
+  std::uint16_t port() const;
+  ConsoleStats stats() const;
+
+ private:
+  struct Impl;
+  std::shared_ptr<Impl> impl_;
+};
+
+}  // namespace vgrasp::console

@@ -1,0 +1,86 @@
+// The robot in 3-D (three.js): its chains as the control client's kinematics places them
+// (the console computes the joint positions from config/robot/suralp.yaml and the robot
+// state), the floor, and the marker where the behaviour estimates it. Z up, metres.
+import * as THREE from "three";
+import { OrbitControls } from "three/examples/jsm/controls/OrbitControls.js";
+
+export class Scene3D {
+  constructor(element) {
+    this.element = element;
+    this.renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
+    this.renderer.setPixelRatio(1);
+    this.renderer.setSize(element.clientWidth, element.clientHeight);
+    this.renderer.setClearColor(0xeef2f5);
+    element.appendChild(this.renderer.domElement);
+    this.scene = new THREE.Scene();
+    this.camera = new THREE.PerspectiveCamera(45, element.clientWidth / element.clientHeight, 0.05, 50);
+    this.camera.up.set(0, 0, 1);
+    this.camera.position.set(-1.6, -2.2, 1.8);
+    this.controls = new OrbitControls(this.camera, this.renderer.domElement);
+    this.controls.target.set(0.6, 0, 0.7);
+    this.controls.update();
+    const grid = new THREE.GridHelper(6, 24, 0x90a4ae, 0xcfd8dc);
+    grid.rotation.x = Math.PI / 2;
+    this.scene.add(grid);
+    this.scene.add(new THREE.AmbientLight(0xffffff, 0.7));
+    const sun = new THREE.DirectionalLight(0xffffff, 0.8);
+    sun.position.set(2, -3, 5);
+    this.scene.add(sun);
+    this.robot = new THREE.Group();
+    this.scene.add(this.robot);
+    this.marker = new THREE.Mesh(new THREE.BoxGeometry(0.05, 0.05, 0.01), new THREE.MeshStandardMaterial({ color: 0xd32f2f }));
+    this.marker.visible = false;
+    this.scene.add(this.marker);
+    this.linkMaterial = new THREE.MeshStandardMaterial({ color: 0x37474f });
+    this.jointMaterial = new THREE.MeshStandardMaterial({ color: 0xff8f00 });
+    this.pelvis = null;
+    const loop = () => {
+      this.renderer.render(this.scene, this.camera);
+      requestAnimationFrame(loop);
+    };
+    loop();
+  }
+
+  cylinder(a, b, radius) {
+    const va = new THREE.Vector3(...a), vb = new THREE.Vector3(...b);
+    const len = va.distanceTo(vb);
+    if (len < 1e-6) return null;
+    const m = new THREE.Mesh(new THREE.CylinderGeometry(radius, radius, len, 10), this.linkMaterial);
+    m.position.copy(va).add(vb).multiplyScalar(0.5);
+    m.quaternion.setFromUnitVectors(new THREE.Vector3(0, 1, 0), vb.clone().sub(va).normalize());
+    return m;
+  }
+
+  update(status) {
+    if (!status.chains) return;
+    for (const c of this.robot.children) c.geometry.dispose();
+    this.robot.clear();
+    for (const chain of status.chains) {
+      const pts = chain.points_W;
+      for (let i = 0; i + 1 < pts.length; ++i) {
+        const m = this.cylinder(pts[i], pts[i + 1], chain.name.includes("leg") ? 0.035 : 0.025);
+        if (m) this.robot.add(m);
+      }
+      for (const p of pts.slice(1)) {
+        const s = new THREE.Mesh(new THREE.SphereGeometry(0.035, 12, 8), this.jointMaterial);
+        s.position.set(...p);
+        this.robot.add(s);
+      }
+    }
+    this.pelvis = status.chains[0].points_W[0];
+    if (status.X_WO) {
+      const [w, x, y, z] = status.X_WO.q_wxyz;
+      this.marker.position.set(...status.X_WO.p);
+      this.marker.quaternion.set(x, y, z, w);
+      this.marker.visible = true;
+    }
+  }
+
+  /** Where the pelvis is drawn, in CSS pixels from the canvas's top left (for tests). */
+  pelvisOnScreen() {
+    if (!this.pelvis) return null;
+    const v = new THREE.Vector3(...this.pelvis).project(this.camera);
+    const el = this.renderer.domElement;
+    return [((v.x + 1) / 2) * el.clientWidth, ((1 - v.y) / 2) * el.clientHeight];
+  }
+}

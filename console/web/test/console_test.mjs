@@ -1,0 +1,228 @@
+// The operator console in a real browser (Debian's chromium, headless, driven by
+// puppeteer-core) against the real processes on loopback: robot_sim (real time),
+// vision_server --source sim://, the console, and then control_client with its observer
+// port. What a person at the console would check:
+//   * the page loads without errors in its console; the live image arrives;
+//   * the overlay's corners are where the vision server put them (within 1 px), for the
+//     frame the image shows (the server's own observations read by `inspect echo`);
+//   * a click on the marker makes the vision server change its range (its log and reply);
+//   * the behaviour on the page follows the run to DONE, the robot's verdict GRASPED;
+//   * the 3-D view draws the robot where its pelvis projects;
+//   * closing the browser does not change the vision server's frame rate.
+// Screenshots go to the folder given (docs/images/ in the docs).
+// Usage: node console_test.mjs BUILD_DIR SCREENSHOT_DIR
+import { spawn } from "node:child_process";
+import fs from "node:fs";
+import net from "node:net";
+import os from "node:os";
+import path from "node:path";
+import puppeteer from "puppeteer-core";
+
+const [build, shots] = process.argv.slice(2);
+if (!build || !shots) {
+  console.error("usage: node console_test.mjs BUILD_DIR SCREENSHOT_DIR");
+  process.exit(2);
+}
+fs.mkdirSync(shots, { recursive: true });
+const tmp = fs.mkdtempSync(path.join(os.tmpdir(), "console_test_"));
+const procs = [];
+let browser = null;
+
+async function fail(msg) {
+  console.log("FAIL: " + msg);
+  for (const name of fs.readdirSync(tmp).filter((n) => n.endsWith(".log")))
+    console.log(`---- ${name}\n` + fs.readFileSync(path.join(tmp, name), "utf8").slice(-2500));
+  await cleanup();
+  process.exit(1);
+}
+async function cleanup() {
+  if (browser) await browser.close().catch(() => {});
+  for (const p of procs) if (p.exitCode === null) p.kill("SIGKILL");
+}
+process.on("exit", () => { for (const p of procs) if (p.exitCode === null) p.kill("SIGKILL"); });
+
+function start(name, args) {
+  const out = fs.openSync(path.join(tmp, name + ".log"), "w");
+  const p = spawn(args[0], args.slice(1), { stdio: ["ignore", out, out] });
+  procs.push(p);
+  return p;
+}
+const read = (name) => fs.readFileSync(path.join(tmp, name + ".log"), "utf8");
+async function waitFor(name, re, timeout_ms = 20000) {
+  const end = Date.now() + timeout_ms;
+  while (Date.now() < end) {
+    const m = read(name).match(re);
+    if (m) return m;
+    await new Promise((r) => setTimeout(r, 50));
+  }
+  await fail(`${name}: no ${re} within ${timeout_ms / 1000} s`);
+}
+function freePort() {
+  return new Promise((resolve) => {
+    const s = net.createServer().listen(0, "127.0.0.1", () => {
+      const p = s.address().port;
+      s.close(() => resolve(p));
+    });
+  });
+}
+const bin = (p) => path.join(build, p);
+
+const token = "console-test-token-0123456789";
+fs.writeFileSync(path.join(tmp, "console.token"), token + "\n", { mode: 0o600 });
+
+start("robot_sim", [bin("sim/robot_sim"), "--port", "0", "--clock", "realtime", "--distance", "1.2", "--bearing-deg", "10",
+                    "--seed", "1", "--exit-on-outcome", "--linger", "3", "--time-limit", "150"]);
+const simPort = (await waitFor("robot_sim", /listening on [\d.]+:(\d+)/))[1];
+start("vision_server", [bin("vision_server/vision_server"), "--source", `sim://127.0.0.1:${simPort}`, "--port", "0",
+                        "--marker-side", "0.05"]);
+const visionPort = (await waitFor("vision_server", /listening on [\d.]+:(\d+)/))[1];
+start("observations", [bin("inspect/inspect"), "--server", `127.0.0.1:${visionPort}`, "echo", "--type", "marker_observation"]);
+const observePort = await freePort();
+start("console", [bin("console/console"), "--vision", `127.0.0.1:${visionPort}`, "--control", `127.0.0.1:${observePort}`,
+                  "--console-token-file", path.join(tmp, "console.token"), "--port", "0", "--image-rate-hz", "10"]);
+const url = (await waitFor("console", /open (http:\/\/127\.0\.0\.1:\d+\/)/))[1];
+
+browser = await puppeteer.launch({
+  executablePath: "/usr/bin/chromium",
+  headless: true,
+  args: ["--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--window-size=1360,1100"],
+});
+const page = await browser.newPage();
+await page.setViewport({ width: 1360, height: 1100 });
+const pageErrors = [];
+page.on("console", (m) => { if (m.type() === "error") pageErrors.push(m.text()); });
+page.on("pageerror", (e) => pageErrors.push(String(e)));
+page.on("dialog", (d) => d.accept());
+await page.goto(url + "#token=" + token);
+try {
+  await page.waitForFunction(() => window.vgrasp && window.vgrasp.images >= 5 && window.vgrasp.authenticated &&
+                             window.vgrasp.camera.overlay && window.vgrasp.camera.overlay.corners_px.length === 4,
+                             { timeout: 30000 });
+} catch {
+  await fail("no image with a FOUND marker on the page within 30 s: " + JSON.stringify(await page.evaluate(() => ({
+    images: window.vgrasp?.images, auth: window.vgrasp?.authenticated, overlay: window.vgrasp?.camera?.overlay }))));
+}
+
+// The overlay against the server's own observation of the same frame.
+function serverObservation(seq) {
+  for (const line of read("observations").split("\n")) {
+    if (!line.startsWith("{")) continue;
+    const o = JSON.parse(line).marker_observation;
+    if (o && Number(o.frame_sequence || o.frameSequence) === seq) return o;
+  }
+  return null;
+}
+let compared = 0, worst = 0;
+for (let k = 0; k < 5; ++k) {
+  const ov = await page.evaluate(() => window.vgrasp.camera.overlay);
+  if (ov.frame_sequence !== ov.image_frame_sequence || ov.corners_px.length !== 4) continue;
+  await new Promise((r) => setTimeout(r, 300));  // let inspect's line reach its file
+  const o = serverObservation(ov.frame_sequence);
+  if (!o) continue;
+  ov.corners_canvas.forEach(([x, y], i) => {
+    const c = o.corners[i].position;
+    const u = c.u_px ?? c.uPx, v = c.v_px ?? c.vPx;
+    worst = Math.max(worst, Math.hypot(x / ov.scale - u, y / ov.scale - v));
+  });
+  ++compared;
+}
+if (compared < 3) await fail(`compared the overlay with only ${compared} server observations`);
+if (worst > 1.0) await fail(`overlay corners up to ${worst.toFixed(3)} px from the server's`);
+console.log(`overlay: ${compared} frames compared with the server's observations, worst corner ${worst.toFixed(4)} px`);
+
+// The operator's click on the marker.
+const click = await page.evaluate(() => {
+  const ov = window.vgrasp.camera.overlay, c = document.getElementById("camera").getBoundingClientRect();
+  const cx = ov.corners_canvas.reduce((a, p) => a + p[0], 0) / 4, cy = ov.corners_canvas.reduce((a, p) => a + p[1], 0) / 4;
+  const k = c.width / document.getElementById("camera").width;
+  return [c.left + cx * k, c.top + cy * k];
+});
+await page.mouse.click(click[0], click[1]);
+try {
+  await page.waitForFunction(() => window.vgrasp.replies.some((r) => r.ok && r.detail.startsWith("target range")), { timeout: 10000 });
+} catch {
+  await fail("no reply to the click: " + JSON.stringify(await page.evaluate(() => window.vgrasp.replies)));
+}
+await waitFor("vision_server", /SetTarget pick: target range hue/, 5000);
+const range = await page.evaluate(() => document.getElementById("target-range").textContent);
+console.log(`click at (${click.map((v) => v.toFixed(0)).join(", ")}): the vision server took it: ${range}`);
+await page.screenshot({ path: path.join(shots, "console_live.jpg"), type: "jpeg", quality: 80 });
+
+// A browser that goes away costs the vision server nothing: its frame rate (frames captured
+// per second, from the server's own observations) with the page open and after it closed.
+function rate(fromMs, toMs) {
+  let n = 0;
+  for (const line of read("observations").split("\n")) {
+    if (!line.startsWith("{")) continue;
+    const o = JSON.parse(line).marker_observation;
+    const t = Number(o.capture_time_ns || o.captureTimeNs) / 1e6;
+    if (t >= fromMs && t < toMs) ++n;
+  }
+  return n / ((toMs - fromMs) / 1000);
+}
+const t0 = Date.now();
+await new Promise((r) => setTimeout(r, 3000));
+const withBrowser = rate(t0, Date.now());
+await page.close();
+const t1 = Date.now() + 500;
+await new Promise((r) => setTimeout(r, 3500));
+const without = rate(t1, Date.now());
+if (!(withBrowser > 0.9 * without && withBrowser > 5)) await fail(`frame rate ${withBrowser.toFixed(1)} Hz with the browser, ${without.toFixed(1)} Hz without`);
+console.log(`vision server: ${withBrowser.toFixed(1)} frames/s with the browser streaming images, ${without.toFixed(1)} without`);
+const page2 = await browser.newPage();
+await page2.setViewport({ width: 1360, height: 1100 });
+page2.on("console", (m) => { if (m.type() === "error") pageErrors.push(m.text()); });
+page2.on("pageerror", (e) => pageErrors.push(String(e)));
+page2.on("dialog", (d) => d.accept());
+await page2.goto(url + "#token=" + token);
+await page2.waitForFunction(() => window.vgrasp && window.vgrasp.images >= 2, { timeout: 30000 });
+
+// The run, watched from the page.
+start("control_client", [bin("control_client/control_client"), "--server", `127.0.0.1:${visionPort}`, "--robot",
+                         `sim://127.0.0.1:${simPort}`, "--observe-port", String(observePort), "--robot-name", "suralp",
+                         "--exit-when-done", "--quiet-observations"]);
+await page2.evaluate(() => {
+  window.vgrasp.statesSeen = [];
+  setInterval(() => {
+    const s = window.vgrasp.lastStatus && window.vgrasp.lastStatus.state;
+    const seen = window.vgrasp.statesSeen;
+    if (s && seen[seen.length - 1] !== s) seen.push(s);
+  }, 50);
+});
+let approachShot = false;
+const runEnd = Date.now() + 180000;
+for (;;) {
+  const s = await page2.evaluate(() => window.vgrasp.lastStatus && window.vgrasp.lastStatus.state);
+  if (s === "APPROACH" && !approachShot) {
+    await new Promise((r) => setTimeout(r, 4000));
+    await page2.screenshot({ path: path.join(shots, "console_walking.jpg"), type: "jpeg", quality: 80 });
+    approachShot = true;
+  }
+  if (s && ["DONE", "UNREACHABLE", "LOST", "FAILED", "ABORTED"].includes(s)) break;
+  if (Date.now() > runEnd) await fail(`the page's behaviour never ended (last ${s})`);
+  await new Promise((r) => setTimeout(r, 200));
+}
+const seen = await page2.evaluate(() => window.vgrasp.statesSeen);
+const final = seen[seen.length - 1];
+if (final !== "DONE") await fail(`the run ended in ${final} (${seen.join(" -> ")})`);
+for (const s of ["TRACK", "APPROACH", "REACH", "DONE"])
+  if (!seen.includes(s)) await fail(`the page never showed ${s}: ${seen.join(" -> ")}`);
+await waitFor("control_client", /OUTCOME_GRASPED/, 10000);
+console.log(`behaviour on the page: ${seen.join(" -> ")}; the simulator judged GRASPED`);
+
+// The 3-D view: the pelvis's projection is drawn (not the background colour).
+const where = await page2.evaluate(() => {
+  const p = window.vgrasp.view.pelvisOnScreen(), r = window.vgrasp.view.renderer.domElement.getBoundingClientRect();
+  return p && [r.left + p[0], r.top + p[1]];
+});
+if (!where) await fail("the 3-D view has no robot");
+const clip = await page2.screenshot({ clip: { x: Math.round(where[0]) - 2, y: Math.round(where[1]) - 2, width: 5, height: 5 },
+                                     encoding: "base64" });
+const bg = await page2.screenshot({ clip: { x: Math.round(where[0]) - 2, y: Math.round(where[1]) + 120, width: 5, height: 5 },
+                                   encoding: "base64" });
+if (clip === bg) await fail("the 3-D view shows the same pixels at the pelvis as on the floor below it");
+await page2.screenshot({ path: path.join(shots, "console_done.jpg"), type: "jpeg", quality: 80 });
+if (pageErrors.length) await fail("errors in the page's console: " + pageErrors.join("; "));
+
+console.log("PASS");
+await cleanup();
