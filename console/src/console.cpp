@@ -8,6 +8,7 @@
 #include <set>
 
 #include <boost/beast/core.hpp>
+#include <boost/beast/ssl.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
 #include <google/protobuf/util/json_util.h>
@@ -87,7 +88,7 @@ const char* content_type(const std::string& name) {
 }  // namespace
 
 struct Console::Impl : std::enable_shared_from_this<Console::Impl> {
-  /// One browser.
+  /// One browser: the queue and its state; the WebSocket over plain TCP or TLS below.
   struct Browser : std::enable_shared_from_this<Browser> {
     enum Key { kNone = 0, kObservation = 1, kStatus = 2, kImage = 3 };
     struct Item {
@@ -95,11 +96,15 @@ struct Console::Impl : std::enable_shared_from_this<Console::Impl> {
       Bytes text;    ///< a JSON text frame
       Bytes binary;  ///< then this binary frame (images), if any
     };
-    explicit Browser(beast::tcp_stream&& s) : ws(std::move(s)), wake(ws.get_executor()) {}
-    websocket::stream<beast::tcp_stream> ws;
+    explicit Browser(const asio::any_io_executor& ex) : wake(ex) {}
+    virtual ~Browser() = default;
+    virtual asio::awaitable<void> write(const std::string& data, bool binary, boost::system::error_code& ec) = 0;
+    /// Reads one message; `text` says whether it was a text frame.
+    virtual asio::awaitable<void> read(beast::flat_buffer& buffer, bool& text, boost::system::error_code& ec) = 0;
+    virtual void close() = 0;
     asio::steady_timer wake;
     std::deque<Item> queue;
-    bool writing = false, closed = false, authenticated = false;
+    bool closed = false, authenticated = false;
     std::string peer;
     std::uint64_t replaced = 0;
 
@@ -121,6 +126,24 @@ struct Console::Impl : std::enable_shared_from_this<Console::Impl> {
       queue.push_back(std::move(item));
       wake.cancel();
       return true;
+    }
+  };
+
+  template <class Stream>
+  struct BrowserOn final : Browser {
+    explicit BrowserOn(Stream&& s) : Browser(s.get_executor()), ws(std::move(s)) {}
+    websocket::stream<Stream> ws;
+    asio::awaitable<void> write(const std::string& data, bool binary, boost::system::error_code& ec) override {
+      ws.binary(binary);
+      co_await ws.async_write(asio::buffer(data), asio::redirect_error(asio::use_awaitable, ec));
+    }
+    asio::awaitable<void> read(beast::flat_buffer& buffer, bool& text, boost::system::error_code& ec) override {
+      co_await ws.async_read(buffer, asio::redirect_error(asio::use_awaitable, ec));
+      text = ws.got_text();
+    }
+    void close() override {
+      boost::system::error_code ec;
+      beast::get_lowest_layer(ws).socket().close(ec);
     }
   };
 
@@ -215,7 +238,7 @@ struct Console::Impl : std::enable_shared_from_this<Console::Impl> {
       const auto& b = *it;
       if (!b->push(item)) {
         log::warn("console: browser {} too slow (256 messages waiting): closed", b->peer);
-        beast::get_lowest_layer(b->ws).close();
+        b->close();
         it = browsers.erase(it);
         continue;
       }
@@ -397,25 +420,40 @@ struct Console::Impl : std::enable_shared_from_this<Console::Impl> {
         co_await t.async_wait(asio::redirect_error(asio::use_awaitable, ec));
         continue;
       }
-      asio::co_spawn(io, serve(beast::tcp_stream(std::move(socket))), asio::detached);
+      if (options.tls) asio::co_spawn(io, serve_tls(beast::tcp_stream(std::move(socket))), asio::detached);
+      else asio::co_spawn(io, serve(beast::tcp_stream(std::move(socket))), asio::detached);
     }
   }
 
-  asio::awaitable<void> serve(beast::tcp_stream stream) {
+  asio::awaitable<void> serve_tls(beast::tcp_stream tcp) {
+    auto self = shared_from_this();
+    beast::ssl_stream<beast::tcp_stream> stream(std::move(tcp), *options.tls);
+    boost::system::error_code ec;
+    beast::get_lowest_layer(stream).expires_after(std::chrono::seconds(10));
+    co_await stream.async_handshake(asio::ssl::stream_base::server, asio::redirect_error(asio::use_awaitable, ec));
+    if (ec) {
+      log::debug("console: TLS handshake failed: {}", ec.message());
+      co_return;
+    }
+    co_await serve(std::move(stream));
+  }
+
+  template <class Stream>
+  asio::awaitable<void> serve(Stream stream) {
     auto self = shared_from_this();
     beast::flat_buffer buffer;
     boost::system::error_code ec;
     std::string peer;
     {
       boost::system::error_code e2;
-      const auto ep = stream.socket().remote_endpoint(e2);
+      const auto ep = beast::get_lowest_layer(stream).socket().remote_endpoint(e2);
       peer = e2 ? "?" : ep.address().to_string() + ":" + std::to_string(ep.port());
     }
     for (;;) {
       http::request_parser<http::string_body> parser;
       parser.header_limit(16 * 1024);
       parser.body_limit(64 * 1024);
-      stream.expires_after(std::chrono::seconds(30));
+      beast::get_lowest_layer(stream).expires_after(std::chrono::seconds(30));
       co_await http::async_read(stream, buffer, parser, asio::redirect_error(asio::use_awaitable, ec));
       if (ec) co_return;
       auto req = parser.release();
@@ -428,8 +466,14 @@ struct Console::Impl : std::enable_shared_from_this<Console::Impl> {
           co_await http::async_write(stream, res, asio::redirect_error(asio::use_awaitable, ec));
           co_return;
         }
-        stream.expires_never();
-        co_await run_browser(std::make_shared<Browser>(std::move(stream)), std::move(req), peer);
+        beast::get_lowest_layer(stream).expires_never();
+        auto b = std::make_shared<BrowserOn<Stream>>(std::move(stream));
+        b->ws.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
+        b->ws.read_message_max(64 * 1024);
+        boost::system::error_code aec;
+        co_await b->ws.async_accept(req, asio::redirect_error(asio::use_awaitable, aec));
+        if (aec) co_return;
+        co_await run_browser(b, peer);
         co_return;
       }
       http::response<http::string_body> res;
@@ -459,14 +503,10 @@ struct Console::Impl : std::enable_shared_from_this<Console::Impl> {
     }
   }
 
-  asio::awaitable<void> run_browser(std::shared_ptr<Browser> b, http::request<http::string_body> req, std::string peer) {
+  asio::awaitable<void> run_browser(std::shared_ptr<Browser> b, std::string peer) {
     auto self = shared_from_this();
     boost::system::error_code ec;
     b->peer = peer;
-    b->ws.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
-    b->ws.read_message_max(64 * 1024);
-    co_await b->ws.async_accept(req, asio::redirect_error(asio::use_awaitable, ec));
-    if (ec) co_return;
     ++stats.browsers;
     browsers.insert(b);
     log::info("console: browser {} connected", peer);
@@ -485,9 +525,10 @@ struct Console::Impl : std::enable_shared_from_this<Console::Impl> {
     beast::flat_buffer buffer;
     for (;;) {
       buffer.clear();
-      co_await b->ws.async_read(buffer, asio::redirect_error(asio::use_awaitable, ec));
+      bool text = false;
+      co_await b->read(buffer, text, ec);
       if (ec) break;
-      if (!b->ws.got_text()) continue;
+      if (!text) continue;
       on_browser_message(b, beast::buffers_to_string(buffer.data()));
     }
     log::info("console: browser {} left ({})", peer, ec.message());
@@ -507,11 +548,9 @@ struct Console::Impl : std::enable_shared_from_this<Console::Impl> {
       }
       Browser::Item item = std::move(b->queue.front());
       b->queue.pop_front();
-      b->ws.text(true);
-      co_await b->ws.async_write(asio::buffer(*item.text), asio::redirect_error(asio::use_awaitable, ec));
+      co_await b->write(*item.text, false, ec);
       if (!ec && item.binary) {
-        b->ws.binary(true);
-        co_await b->ws.async_write(asio::buffer(*item.binary), asio::redirect_error(asio::use_awaitable, ec));
+        co_await b->write(*item.binary, true, ec);
         ++stats.images_out;
       }
       if (ec) break;
@@ -539,7 +578,7 @@ void Console::stop() {
   for (const auto& b : impl_->browsers) {
     b->closed = true;
     b->wake.cancel();
-    beast::get_lowest_layer(b->ws).close();
+    b->close();
   }
   impl_->browsers.clear();
 }

@@ -35,6 +35,12 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--image-max-width", o.image_max_width_px, "scale the images down to at most this width (0 = full size)");
   app.add_option("--max-browsers", o.max_browsers, "browsers at once")->capture_default_str();
+  net::TlsFiles tls;
+  app.add_option("--tls-cert", tls.certificate, "serve https / wss with this certificate chain (PEM; see scripts/make-certs)");
+  app.add_option("--tls-key", tls.private_key, "private key of --tls-cert (PEM, chmod 600)");
+  app.add_option("--tls-client-ca", tls.ca, "verify browsers' client certificates against this CA (PEM)");
+  app.add_flag("--tls-require-client-cert", tls.require_client_certificate,
+               "refuse browsers without a certificate signed by --tls-client-ca");
   net::ClientSecurityFlags vision_security, control_security;
   net::add_client_security_flags(app, vision_security, "vision-", "--vision");
   net::add_client_security_flags(app, control_security, "control-", "--control");
@@ -62,14 +68,16 @@ int main(int argc, char** argv) {
         throw std::runtime_error(std::string("--console-token-file: ") + e.what());
       }
     }
+    o.tls = net::server_tls_context_from_flags(tls);
     const bool loopback = o.bind_address == "127.0.0.1" || o.bind_address == "::1";
-    if (!loopback)
-      log::warn("serving the console on {} over plain HTTP: the images, and the token once typed, travel in clear text",
+    if (!loopback && !o.tls)
+      log::warn("serving the console on {} over plain HTTP: the images, and the token once typed, travel in clear text "
+                "(--tls-cert)",
                 o.bind_address);
     net::asio::io_context io;
     console::Console c(io, o);
     c.start();
-    std::cout << "console: open http://" << (o.bind_address == "0.0.0.0" ? "HOST" : o.bind_address) << ":" << c.port()
+    std::cout << "console: open " << (o.tls ? "https://" : "http://") << (o.bind_address == "0.0.0.0" ? "HOST" : o.bind_address) << ":" << c.port()
               << "/" << (o.console_token.empty() ? "  (read only)" : "") << std::endl;
     net::asio::signal_set signals(io, SIGINT, SIGTERM);
     net::asio::steady_timer stop_timer(io);

@@ -34,11 +34,19 @@ export class Scene3D {
     this.linkMaterial = new THREE.MeshStandardMaterial({ color: 0x37474f });
     this.jointMaterial = new THREE.MeshStandardMaterial({ color: 0xff8f00 });
     this.pelvis = null;
-    const loop = () => {
+    // Drawn on demand (a new status, the view turned): an idle page costs no CPU.
+    this.pending = false;
+    this.controls.addEventListener("change", () => this.render());
+    this.render();
+  }
+
+  render() {
+    if (this.pending) return;
+    this.pending = true;
+    requestAnimationFrame(() => {
+      this.pending = false;
       this.renderer.render(this.scene, this.camera);
-      requestAnimationFrame(loop);
-    };
-    loop();
+    });
   }
 
   cylinder(a, b, radius) {
@@ -74,6 +82,7 @@ export class Scene3D {
       this.marker.quaternion.set(x, y, z, w);
       this.marker.visible = true;
     }
+    this.render();
   }
 
   /** Where the pelvis is drawn, in CSS pixels from the canvas's top left (for tests). */

@@ -25,6 +25,7 @@
 
 #include "vgrasp/control/robot_description.hpp"
 #include "vgrasp/net/client.hpp"
+#include "vgrasp/net/tls.hpp"
 
 namespace vgrasp::console {
 
@@ -37,6 +38,8 @@ struct ConsoleOptions {
   net::ClientOptions vision_client, control_client;  ///< TLS, back-off (server replaced)
   std::string vision_token, control_token;            ///< upstream tokens (role operator when set)
   std::string console_token;  ///< browsers must present it to command; empty: the console is read only
+  /// TLS server context (net::make_server_tls_context): https and wss; null = plain HTTP.
+  std::shared_ptr<net::ssl::context> tls;
   double image_rate_hz = 10.0;  ///< images asked of the vision server (<= 15 by default: --image-rate-hz)
   std::uint32_t image_max_width_px = 0;
   std::size_t max_browsers = 16;
