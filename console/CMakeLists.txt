@@ -23,4 +23,5 @@ if(EXISTS ${web_src}/node_modules/.bin/esbuild)
 else()
   message(STATUS "console: ${web_src}/node_modules missing (run scripts/setup): the page is not built")
 endif()
-target_compile_definitions(console PRIVATE VGRASP_CONSOLE_WEB_DIR="${web_out}")
+target_compile_definitions(console PRIVATE VGRASP_CONSOLE_WEB_DIR="${web_out}"
+  VGRASP_CONSOLE_EXAMPLES_DIR="${PROJECT_SOURCE_DIR}/examples/stereo")

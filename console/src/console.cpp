@@ -75,6 +75,35 @@ json robot_chains(const control::RobotDescription& d, const v1::RobotState& rs) 
   return chains;
 }
 
+/// RFC 4648 base64 (the browser's btoa); false on any other character or a bad length.
+bool base64_decode(const std::string& in, std::string& out) {
+  static const std::string chars = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  if (in.size() % 4 != 0) return false;
+  out.clear();
+  out.reserve(in.size() / 4 * 3);
+  std::uint32_t acc = 0;
+  int bits = 0;
+  std::size_t pad = 0;
+  for (std::size_t i = 0; i < in.size(); ++i) {
+    const char c = in[i];
+    if (c == '=') {
+      if (i + 2 < in.size()) return false;
+      ++pad;
+      continue;
+    }
+    if (pad) return false;
+    const auto k = chars.find(c);
+    if (k == std::string::npos) return false;
+    acc = (acc << 6) | static_cast<std::uint32_t>(k);
+    bits += 6;
+    if (bits >= 8) {
+      bits -= 8;
+      out.push_back(static_cast<char>((acc >> bits) & 0xFF));
+    }
+  }
+  return true;
+}
+
 const char* content_type(const std::string& name) {
   const auto ext = std::filesystem::path(name).extension().string();
   if (ext == ".html") return "text/html; charset=utf-8";
@@ -82,6 +111,8 @@ const char* content_type(const std::string& name) {
   if (ext == ".css") return "text/css; charset=utf-8";
   if (ext == ".png") return "image/png";
   if (ext == ".json") return "application/json";
+  if (ext == ".yaml" || ext == ".yml") return "text/yaml; charset=utf-8";
+  if (ext == ".jpg" || ext == ".jpeg") return "image/jpeg";
   return "application/octet-stream";
 }
 
@@ -102,6 +133,7 @@ struct Console::Impl : std::enable_shared_from_this<Console::Impl> {
     /// Reads one message; `text` says whether it was a text frame.
     virtual asio::awaitable<void> read(beast::flat_buffer& buffer, bool& text, boost::system::error_code& ec) = 0;
     virtual void close() = 0;
+    virtual void allow_large_messages() = 0;
     asio::steady_timer wake;
     std::deque<Item> queue;
     bool closed = false, authenticated = false;
@@ -141,6 +173,7 @@ struct Console::Impl : std::enable_shared_from_this<Console::Impl> {
       co_await ws.async_read(buffer, asio::redirect_error(asio::use_awaitable, ec));
       text = ws.got_text();
     }
+    void allow_large_messages() override { ws.read_message_max(64u << 20); }
     void close() override {
       boost::system::error_code ec;
       beast::get_lowest_layer(ws).socket().close(ec);
@@ -151,6 +184,7 @@ struct Console::Impl : std::enable_shared_from_this<Console::Impl> {
   ConsoleOptions options;
   asio::ip::tcp::acceptor acceptor;
   std::map<std::string, std::string> files;  ///< name -> path, listed once at start
+  std::map<std::string, std::string> examples;  ///< "examples/NAME" -> path (--examples DIR)
   std::set<std::shared_ptr<Browser>> browsers;
   std::unique_ptr<net::ReconnectingClient> vision, control;
   ConsoleStats stats;
@@ -160,8 +194,10 @@ struct Console::Impl : std::enable_shared_from_this<Console::Impl> {
   // Commands in flight: upstream request id -> (browser, its id).
   std::map<std::uint64_t, std::pair<std::weak_ptr<Browser>, std::uint64_t>> pending;
   std::uint64_t next_request = 1;
+  std::map<std::uint64_t, bool> model_requests;  ///< upstream ids of ModelRequests in flight
   bool stopped = false;
   std::uint16_t port = 0;
+  std::string examples_index = "[]";
 
   Impl(asio::io_context& io_context, ConsoleOptions o) : io(io_context), options(std::move(o)), acceptor(io_context) {
     namespace fs = std::filesystem;
@@ -171,6 +207,17 @@ struct Console::Impl : std::enable_shared_from_this<Console::Impl> {
     for (const auto& e : fs::directory_iterator(options.web_dir))
       if (e.is_regular_file()) files[e.path().filename().string()] = e.path().string();
     if (!files.count("index.html")) throw std::runtime_error("--web " + options.web_dir + ": no index.html");
+    if (!options.examples_dir.empty()) {
+      if (!fs::is_directory(options.examples_dir))
+        throw std::runtime_error("--examples " + options.examples_dir + ": not a folder");
+      json list = json::array();
+      for (const auto& e : fs::directory_iterator(options.examples_dir))
+        if (e.is_regular_file() && e.file_size() <= (16u << 20)) {
+          examples["examples/" + e.path().filename().string()] = e.path().string();
+          list.push_back(e.path().filename().string());
+        }
+      examples_index = list.dump();
+    }
     boost::system::error_code ec;
     const asio::ip::tcp::endpoint ep(asio::ip::make_address(options.bind_address, ec), options.port);
     if (ec) throw std::runtime_error("--bind " + options.bind_address + ": " + ec.message());
@@ -290,7 +337,21 @@ struct Console::Impl : std::enable_shared_from_this<Console::Impl> {
         broadcast({Browser::kImage, last_image_meta, last_image});
         return;
       }
+      case v1::Envelope::kModelResult: {
+        const auto& r = e.model_result();
+        model_requests.erase(r.request_id());
+        const auto it = pending.find(r.request_id());
+        if (it == pending.end()) return;
+        if (auto b = it->second.first.lock()) {
+          json j = to_json(r, "model_result");
+          j["id"] = it->second.second;
+          b->push({Browser::kNone, bytes(j), nullptr});
+        }
+        pending.erase(it);
+        return;
+      }
       default:
+        if (e.has_error()) model_requests.erase(e.error().request_id());
         on_common(e);
     }
   }
@@ -324,6 +385,7 @@ struct Console::Impl : std::enable_shared_from_this<Console::Impl> {
     const std::uint64_t upstream = next_request++;
     if (e.has_set_target()) e.mutable_set_target()->set_request_id(upstream);
     if (e.has_control_request()) e.mutable_control_request()->set_request_id(upstream);
+    if (e.has_model_request()) e.mutable_model_request()->set_request_id(upstream);
     pending[upstream] = {b, id};
     while (pending.size() > 256) pending.erase(pending.begin());
     s->send(e);
@@ -339,6 +401,7 @@ struct Console::Impl : std::enable_shared_from_this<Console::Impl> {
     if (type == "auth") {
       const std::string token = m.contains("token") && m["token"].is_string() ? m["token"].get<std::string>() : "";
       b->authenticated = !options.console_token.empty() && net::tokens_equal(token, options.console_token);
+      if (b->authenticated) b->allow_large_messages();  // stereo pairs for ModelRequest
       b->push({Browser::kNone,
                bytes({{"type", "auth"},
                       {"ok", b->authenticated},
@@ -391,6 +454,26 @@ struct Console::Impl : std::enable_shared_from_this<Console::Impl> {
         h->set_val_max(r[5]);
       }
       if (const std::string p = proto::validate(*t); !p.empty()) return reply(b, id, false, "SetTarget: " + p);
+      return forward(b, id, vision.get(), "vision server", std::move(e));
+    }
+    if (type == "model") {
+      v1::Envelope e;
+      auto* r = e.mutable_model_request();
+      if (!m.contains("script") || !m["script"].is_string()) return reply(b, id, false, "model: expected the operator script as text");
+      r->set_operator_script_yaml(m["script"].get<std::string>());
+      if (m.contains("files") && m["files"].is_array())
+        for (const auto& f : m["files"]) {
+          if (!f.is_object() || !f.contains("name") || !f["name"].is_string() || !f.contains("base64") || !f["base64"].is_string())
+            return reply(b, id, false, "model.files: expected [{name, base64}]");
+          auto* mf = r->add_files();
+          mf->set_name(f["name"].get<std::string>());
+          std::string decoded;
+          if (!base64_decode(f["base64"].get<std::string>(), decoded))
+            return reply(b, id, false, "model.files[" + mf->name() + "]: not base64");
+          mf->set_content(std::move(decoded));
+        }
+      if (const std::string p = proto::validate(*r); !p.empty()) return reply(b, id, false, "ModelRequest: " + p);
+      model_requests[next_request] = true;
       return forward(b, id, vision.get(), "vision server", std::move(e));
     }
     if (type == "control") {
@@ -484,15 +567,21 @@ struct Console::Impl : std::enable_shared_from_this<Console::Impl> {
       std::string target(req.target());
       if (const auto q = target.find('?'); q != std::string::npos) target.resize(q);
       const std::string name = target == "/" ? "index.html" : target.substr(1);
-      const auto it = files.find(name);
+      std::string path;
+      if (const auto f = files.find(name); f != files.end()) path = f->second;
+      else if (const auto x = examples.find(name); x != examples.end()) path = x->second;
       if (req.method() != http::verb::get && req.method() != http::verb::head) {
         res.result(http::status::method_not_allowed);
         res.body() = "GET only";
-      } else if (it == files.end()) {
+      } else if (name == "examples/") {
+        res.result(http::status::ok);
+        res.body() = examples_index;
+        res.set(http::field::content_type, "application/json");
+      } else if (path.empty()) {
         res.result(http::status::not_found);
         res.body() = "not found: " + target;
       } else {
-        std::ifstream in(it->second, std::ios::binary);
+        std::ifstream in(path, std::ios::binary);
         res.result(http::status::ok);
         res.body().assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
         res.set(http::field::content_type, content_type(name));

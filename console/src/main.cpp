@@ -14,6 +14,9 @@
 #ifndef VGRASP_CONSOLE_WEB_DIR
 #define VGRASP_CONSOLE_WEB_DIR ""
 #endif
+#ifndef VGRASP_CONSOLE_EXAMPLES_DIR
+#define VGRASP_CONSOLE_EXAMPLES_DIR ""
+#endif
 
 using namespace vgrasp;
 
@@ -28,6 +31,9 @@ int main(int argc, char** argv) {
   app.add_option("--bind", o.bind_address, "address to serve the page on (loopback by default)")->capture_default_str();
   app.add_option("--port", o.port, "HTTP port (0 = ephemeral, printed)")->capture_default_str();
   app.add_option("--web", o.web_dir, "the built page (index.html, console.js, console.css)")->capture_default_str();
+  o.examples_dir = VGRASP_CONSOLE_EXAMPLES_DIR;
+  app.add_option("--examples", o.examples_dir, "a folder served read only under /examples/ (the modelling example; '' for none)")
+      ->capture_default_str();
   app.add_option("--console-token-file", token_file,
                  "browsers must give this token (asked once by the page) to command; without it the console is read only");
   app.add_option("--image-rate-hz", o.image_rate_hz, "camera images per second to ask of the vision server (the page may change it)")

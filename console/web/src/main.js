@@ -2,6 +2,7 @@
 // protocol), the camera view, the marker and behaviour panels, the floor map, the 3-D view.
 import { CameraView } from "./camera.js";
 import { FloorMap } from "./floormap.js";
+import { Modelling } from "./modelling.js";
 import { Scene3D } from "./scene3d.js";
 
 const $ = (id) => document.getElementById(id);
@@ -16,6 +17,10 @@ const map = new FloorMap($("map"));
 const view = new Scene3D($("view3d"));
 state.camera = camera;
 state.view = view;
+const modelling = new Modelling({ left: $("model-left"), right: $("model-right"), view: $("model-view"), objects: $("model-objects"),
+                                  status: $("model-status"), type: $("model-type"), detector: $("model-detector"),
+                                  name: $("model-name") }, send, view);
+state.modelling = modelling;
 
 function send(m) {
   if (!ws || ws.readyState !== WebSocket.OPEN) return null;
@@ -70,6 +75,7 @@ function showStatus(s) {
 
 function reply(m) {
   state.replies.push(m);
+  if (m.id === modelling.requestId && !m.ok) modelling.onError(m.detail);
   const line = document.createElement("div");
   line.className = m.ok ? "ok" : "err";
   line.textContent = m.detail;
@@ -110,6 +116,7 @@ function connect() {
       case "auth":
         state.authenticated = m.ok;
         $("auth").textContent = m.ok ? "operator" : m.detail;
+        $("model-run").disabled = !m.ok;
         if (m.ok) {
           const t = new URLSearchParams(location.hash.slice(1)).get("token");
           if (t) sessionStorage.setItem("vgrasp-token", t);
@@ -124,6 +131,7 @@ function connect() {
       case "image": pendingImage = m; break;
       case "status": showStatus(m); break;
       case "reply": reply(m); break;
+      case "model_result": modelling.onResult(m); break;
     }
   };
 }
@@ -132,4 +140,12 @@ $("hold").onclick = () => send({ type: "control", action: "hold" });
 $("resume").onclick = () => send({ type: "control", action: "resume" });
 $("abort").onclick = () => { if (window.confirm("Abort the run?")) send({ type: "control", action: "abort" }); };
 $("image-rate").onchange = (e) => send({ type: "image_rate", hz: Number(e.target.value) });
+$("model-example").onclick = () => modelling.loadExample();
+$("model-files").onchange = (e) => modelling.addFiles([...e.target.files]);
+$("model-new").onclick = () => modelling.newObject();
+$("model-feature").onclick = () => modelling.newFeature();
+$("model-delete").onclick = () => modelling.deleteObject();
+$("model-run").onclick = () => modelling.run();
+$("model-save-script").onclick = () => modelling.saveScript();
+$("model-save-scene").onclick = () => modelling.saveScene();
 connect();

@@ -85,6 +85,43 @@ export class Scene3D {
     this.render();
   }
 
+  /** The modelled scene's primitives (ModelResult objects), in the scene frame (the
+   *  calibration world of the first view), placed in front of the robot: where that frame
+   *  lies relative to the robot is not known to the console. */
+  showModel(objects) {
+    if (this.model) {
+      this.model.traverse((c) => c.geometry && c.geometry.dispose());
+      this.scene.remove(this.model);
+    }
+    this.model = new THREE.Group();
+    this.model.position.set(1.2, 0, 0.8);
+    const material = new THREE.MeshStandardMaterial({ color: 0x5c6bc0, transparent: true, opacity: 0.85 });
+    let count = 0;
+    for (const o of objects) {
+      if (!o.ok) continue;
+      for (const p of o.primitives || []) {
+        const d = Object.fromEntries((p.dimensions_m || []).map((x) => [x.name, x.value]));
+        let g = null;
+        if (p.kind === "sphere") g = new THREE.SphereGeometry(d.radius || 0.01, 20, 14);
+        else if (p.kind === "cylinder") g = new THREE.CylinderGeometry(d.radius, d.radius, d.height || d.length || 0.01, 20).rotateX(Math.PI / 2);
+        else if (p.kind === "cone") g = new THREE.ConeGeometry(d.radius || 0.01, d.height || 0.01, 20).rotateX(Math.PI / 2);
+        else if (p.kind === "cuboid") {
+          const v = Object.values(d);
+          g = new THREE.BoxGeometry(d.length || v[0] || 0.01, d.width || v[1] || 0.01, d.height || v[2] || 0.01);
+        } else g = new THREE.SphereGeometry(0.003, 8, 6);
+        const m = new THREE.Mesh(g, material);
+        const t = p.X_scene_object.translation_m, q = p.X_scene_object.rotation;
+        m.position.set(t.x, t.y, t.z);
+        m.quaternion.set(q.x, q.y, q.z, q.w);
+        this.model.add(m);
+        ++count;
+      }
+    }
+    this.scene.add(this.model);
+    this.modelCount = count;
+    this.render();
+  }
+
   /** Where the pelvis is drawn, in CSS pixels from the canvas's top left (for tests). */
   pelvisOnScreen() {
     if (!this.pelvis) return null;

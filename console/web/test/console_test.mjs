@@ -8,6 +8,8 @@
 //   * a click on the marker makes the vision server change its range (its log and reply);
 //   * the behaviour on the page follows the run to DONE, the robot's verdict GRASPED;
 //   * the 3-D view draws the robot where its pelvis projects;
+//   * the modelling flow on the shipped example pair returns its three objects, also with
+//     one of them drawn again by hand;
 //   * closing the browser does not change the vision server's frame rate (all on one
 //     machine here, the browser's own drawing included: within 15 %);
 //   * the console also serves https / wss (--tls-cert) with the same page.
@@ -151,6 +153,58 @@ const range = await page.evaluate(() => document.getElementById("target-range").
 console.log(`click at (${click.map((v) => v.toFixed(0)).join(", ")}): the vision server took it: ${range}`);
 await page.screenshot({ path: path.join(shots, "console_live.jpg"), type: "jpeg", quality: 80 });
 
+// The paper's modelling flow: the shipped example pair, one object drawn again by hand
+// (the front view's ball: deleted, then a new sphere with its rectangles dragged on both
+// images), modelled by the vision server: all three objects, the ball's radius as before.
+await page.click("#model-example");
+await page.waitForFunction(() => window.vgrasp.modelling.script.objects.length === 6, { timeout: 15000 });
+await page.click("#model-run");
+await page.waitForFunction(() => window.vgrasp.modelling.result, { timeout: 30000 });
+const before = await page.evaluate(() => window.vgrasp.modelling.result.objects);
+const radius = (objs) => {
+  const ball = objs.find((o) => o.name === "ball" && o.ok);
+  return ball && ball.primitives[0].dimensions_m.find((d) => d.name === "radius").value;
+};
+const r0 = radius(before);
+await page.evaluate(() => {
+  const m = window.vgrasp.modelling;
+  m.selected = m.script.objects.findIndex((o) => o.name === "ball" && o.view === "front");
+  m.deleteObject();
+  window.vgrasp.modelling.result = null;
+});
+await page.select("#model-view", "front");
+await page.type("#model-name", "ball");
+await page.select("#model-type", "sphere");
+await page.select("#model-detector", "sobel");
+await page.click("#model-new");
+async function drag(canvasId, [x, y, w, h]) {
+  const at = await page.evaluate((id) => {
+    const c = document.getElementById(id), r = c.getBoundingClientRect();
+    return { left: r.left, top: r.top, k: (r.width / c.width) * c.scale };
+  }, canvasId);
+  await page.mouse.move(at.left + x * at.k, at.top + y * at.k);
+  await page.mouse.down();
+  await page.mouse.move(at.left + (x + w) * at.k, at.top + (y + h) * at.k, { steps: 5 });
+  await page.mouse.up();
+}
+await drag("model-left", [342, 171, 121, 126]);   // around the ball's outline, as the example marks it
+await drag("model-right", [385, 157, 107, 113]);
+await page.click("#model-run");
+await page.waitForFunction(() => window.vgrasp.modelling.result, { timeout: 30000 });
+const after = await page.evaluate(() => window.vgrasp.modelling.result.objects);
+const names = [...new Set(after.filter((o) => o.ok).map((o) => o.name))].sort();
+if (names.join() !== "ball,box,can") await fail(`modelled ${JSON.stringify(after.map((o) => [o.name, o.ok, o.error]))}`);
+const r1 = radius(after);
+if (!(r0 > 0 && Math.abs(r1 - r0) / r0 < 0.03))
+  await fail(`the ball drawn again has radius ${r1 * 1e3} mm, the example's ${r0 * 1e3} mm`);
+const drawn3d = await page.evaluate(() => window.vgrasp.view.modelCount);
+if (drawn3d < 3) await fail(`${drawn3d} primitives in the 3-D view`);
+console.log(`modelling: ${names.join(", ")} from the example pair; the ball drawn again by hand: radius ` +
+            `${(r1 * 1e3).toFixed(2)} mm (the example's rectangles: ${(r0 * 1e3).toFixed(2)} mm); ${drawn3d} primitives in 3-D`);
+await page.evaluate(() => document.getElementById("model-panel").scrollIntoView());
+await page.screenshot({ path: path.join(shots, "console_modelling.jpg"), type: "jpeg", quality: 80 });
+await page.evaluate(() => window.scrollTo(0, 0));
+
 // A browser that goes away costs the vision server nothing: its frame rate (frames captured
 // per second, from the server's own observations) with the page open and after it closed.
 function rate(fromMs, toMs) {
@@ -205,6 +259,8 @@ for (;;) {
   if (Date.now() > runEnd) await fail(`the page's behaviour never ended (last ${s})`);
   await new Promise((r) => setTimeout(r, 200));
 }
+await page2.waitForFunction(() => window.vgrasp.statesSeen[window.vgrasp.statesSeen.length - 1] === window.vgrasp.lastStatus.state,
+                            { timeout: 2000 }).catch(() => {});
 const seen = await page2.evaluate(() => window.vgrasp.statesSeen);
 const final = seen[seen.length - 1];
 if (final !== "DONE") await fail(`the run ended in ${final} (${seen.join(" -> ")})`);

@@ -16,7 +16,8 @@
 //     image {frame_sequence, width_px, height_px, scale, capture_time_ns}, status
 //     {...ControlStatus, chains: [{name, points_W: [[x,y,z],...]}], marker_W}, reply {id, ok, detail}
 //   page -> console: auth {token}, pick {id, u, v, radius}, hsv {id, range: [6]},
-//     control {id, action: hold|resume|abort}, image_rate {hz}
+//     control {id, action: hold|resume|abort}, image_rate {hz},
+//     model {id, script (operator script YAML), files: [{name, base64}]} -> model_result {id, ...ModelResult}
 #include <chrono>
 #include <cstdint>
 #include <memory>
@@ -33,6 +34,7 @@ struct ConsoleOptions {
   std::string bind_address = "127.0.0.1";  ///< loopback by default
   std::uint16_t port = 0;                  ///< 0 = ephemeral (port())
   std::string web_dir;                     ///< the built page: index.html, console.js, console.css
+  std::string examples_dir;                ///< served read-only under /examples/ (the modelling example); empty: none
   std::optional<net::Endpoint> vision;     ///< a vision server
   std::optional<net::Endpoint> control;    ///< a control client's observer port
   net::ClientOptions vision_client, control_client;  ///< TLS, back-off (server replaced)
