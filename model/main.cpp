@@ -111,7 +111,7 @@ int run(const std::string& script_path, const std::string& out_dir, const std::s
   fs::create_directories(out_dir);
   const fs::path out(out_dir);
   io::save_json((out / "scene.json").string(), io::scene_to_json(scene, rig));
-  io::save_gltf((out / "scene.gltf").string(), scene.name, scene_meshes(scene));
+  io::save_gltf((out / "scene.gltf").string(), scene.name, scene_meshes(scene), io::viewer_rotation(rig));
   for (size_t k = 0; k < script.views.size(); ++k)
     for (int i = 0; i < 2; ++i) {
       if (images[k].image[i].empty()) continue;

@@ -110,3 +110,12 @@ if(NOT VGRASP_COMMON_ONLY AND TARGET console_web AND EXISTS /usr/bin/chromium)
     COMMAND ${NODE} ${PROJECT_SOURCE_DIR}/console/web/test/console_test.mjs ${PROJECT_BINARY_DIR} ${PROJECT_BINARY_DIR}/console_screenshots)
   set_tests_properties(console_browser PROPERTIES LABELS integration TIMEOUT 300 RUN_SERIAL TRUE)
 endif()
+if(NOT VGRASP_COMMON_ONLY AND EXISTS ${PROJECT_SOURCE_DIR}/console/web/node_modules/gltf-validator)
+  # The shipped example's scene.gltf through the Khronos glTF-Validator (npm).
+  find_program(NODE node REQUIRED)
+  set_tests_properties(model_shipped_example PROPERTIES FIXTURES_SETUP model_example_gltf)
+  add_test(NAME gltf_validator
+    COMMAND ${NODE} ${PROJECT_SOURCE_DIR}/console/web/test/gltf_validate.mjs ${PROJECT_BINARY_DIR}/model_example_out/scene.gltf)
+  set_tests_properties(gltf_validator PROPERTIES LABELS integration TIMEOUT 60 FIXTURES_REQUIRED model_example_gltf
+    PASS_REGULAR_EXPRESSION "scene.gltf: 0 errors")
+endif()

@@ -8,6 +8,8 @@
 #include <Eigen/Geometry>
 #include <tiny_gltf.h>
 
+#include "vgrasp/stereo/camera_matrix.hpp"
+
 namespace vgrasp::io {
 namespace {
 
@@ -148,13 +150,28 @@ void save_json(const std::string& path, const json& j) {
   if (!f) throw std::runtime_error(path + ": write failed");
 }
 
-void save_gltf(const std::string& path, const std::string& scene_name, const std::vector<TriangleMesh>& meshes) {
+Mat3 viewer_rotation(const stereo::StereoRig& rig) {
+  // glTF's camera looks along -z with +y up; the optical frame looks along +z with y down.
+  const Mat3 flip = Vec3(1.0, -1.0, -1.0).asDiagonal();
+  return flip * stereo::decompose(rig.left.P).R_CW;
+}
+
+void save_gltf(const std::string& path, const std::string& scene_name, const std::vector<TriangleMesh>& meshes,
+               const Mat3& R_gltf_scene) {
   tinygltf::Model model;
   model.asset.version = "2.0";
   model.asset.generator = "vgrasp model";
   tinygltf::Buffer buffer;
   tinygltf::Scene scene;
   scene.name = scene_name;
+  {
+    tinygltf::Node root;
+    root.name = scene_name + " (Y up)";
+    const Eigen::Quaterniond q(R_gltf_scene);
+    if (!q.isApprox(Eigen::Quaterniond::Identity())) root.rotation = {q.x(), q.y(), q.z(), q.w()};
+    model.nodes.push_back(root);
+    scene.nodes.push_back(0);
+  }
   std::map<std::string, int> object_node;  // "box" → node index (parent of its primitives)
   auto append = [&](const void* data, size_t bytes) {
     const size_t offset = buffer.data.size();
@@ -235,7 +252,7 @@ void save_gltf(const std::string& path, const std::string& scene_name, const std
       parent.name = object;
       it = object_node.emplace(object, static_cast<int>(model.nodes.size())).first;
       model.nodes.push_back(parent);
-      scene.nodes.push_back(it->second);
+      model.nodes[0].children.push_back(it->second);
     }
     model.nodes[static_cast<size_t>(it->second)].children.push_back(node_index);
   }

@@ -12,6 +12,7 @@
 #include "vgrasp/io/operator_script_yaml.hpp"
 #include "vgrasp/io/scene_export.hpp"
 #include "vgrasp/io/stereo_calibration_yaml.hpp"
+#include "vgrasp/stereo/camera_matrix.hpp"
 #include "vgrasp/experiments/example_scene.hpp"
 
 namespace vgrasp::io {
@@ -164,7 +165,8 @@ TEST_F(ModelFiles, SceneJsonAndGltfDescribeTheModel) {
     ASSERT_TRUE(ok) << err;
     EXPECT_EQ(model.meshes.size(), meshes.size());
     ASSERT_EQ(model.scenes.size(), 1u);
-    EXPECT_EQ(model.scenes[0].nodes.size(), 3u);  // box, ball, can
+    ASSERT_EQ(model.scenes[0].nodes.size(), 1u);  // the Y-up root
+    EXPECT_EQ(model.nodes[static_cast<std::size_t>(model.scenes[0].nodes[0])].children.size(), 3u);  // box, ball, can
     const auto& acc = model.accessors[model.meshes[0].primitives[0].attributes.at("POSITION")];
     EXPECT_EQ(acc.count, 3 * meshes[0].triangles.size());
     // The bounding box of the box mesh contains the box centre.
@@ -174,6 +176,41 @@ TEST_F(ModelFiles, SceneJsonAndGltfDescribeTheModel) {
       EXPECT_GT(acc.maxValues[k], c[k]);
     }
   }
+}
+
+// The glTF is in the viewers' convention: +Y is the image's up and +Z points to the
+// camera. Checked on the example rig through the left camera's own projection: of two
+// scene points on one image column, the one higher in the image has the larger glTF y;
+// of two on one line of sight, the nearer to the camera the larger glTF z.
+// (So a Y-up viewer no longer shows the paper's rig upside down.)
+TEST_F(ModelFiles, TheGltfIsYUpAsTheLeftCameraSawIt) {
+  const ExampleScene ex = make_example_scene({});
+  const Mat3 R = viewer_rotation(ex.rig);
+  EXPECT_NEAR(R.determinant(), 1.0, 1e-9);
+  const auto cam = stereo::decompose(ex.rig.left.P);
+  const Vec3 c = ex.truth.box.X_WO.translation();                     // a point of the scene
+  const Vec3 up_in_image = cam.X_WC.linear() * Vec3(0, -1, 0);        // towards smaller v
+  auto pixel = [&](const Vec3& p) {
+    const Eigen::Vector3d h = ex.rig.left.P * p.homogeneous();
+    return Vec2(h.x() / h.z(), h.y() / h.z());
+  };
+  const Vec3 higher = c + 0.02 * up_in_image;
+  ASSERT_LT(pixel(higher).y(), pixel(c).y() - 1.0) << "higher in the image";
+  // (nearly straight up: the rig's K has a little skew)
+  EXPECT_LT(std::abs(pixel(higher).x() - pixel(c).x()), 0.1 * std::abs(pixel(higher).y() - pixel(c).y()));
+  EXPECT_GT((R * higher).y(), (R * c).y() + 0.019);
+  const Vec3 nearer = c + 0.05 * (cam.X_WC.translation() - c).normalized();
+  EXPECT_GT((R * nearer).z(), (R * c).z() + 0.049);
+  // And save_gltf writes that rotation on the root node.
+  save_gltf(path("y_up.gltf"), "y_up", scene_meshes(build_scene(ex.script, ex.images, ex.rig)), R);
+  tinygltf::TinyGLTF loader;
+  tinygltf::Model model;
+  std::string err, warn;
+  ASSERT_TRUE(loader.LoadASCIIFromFile(&model, &err, &warn, path("y_up.gltf"))) << err;
+  const auto& root = model.nodes[static_cast<std::size_t>(model.scenes[0].nodes[0])];
+  ASSERT_EQ(root.rotation.size(), 4u);
+  const Eigen::Quaterniond q(root.rotation[3], root.rotation[0], root.rotation[1], root.rotation[2]);
+  EXPECT_LT((q.toRotationMatrix() - R).norm(), 1e-9);
 }
 
 // A scene with nothing modelled still writes a valid glTF: no zero-length buffer
