@@ -3,6 +3,7 @@
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <sstream>
 #include <stdexcept>
 
 #include <Eigen/Geometry>
@@ -156,8 +157,9 @@ Mat3 viewer_rotation(const stereo::StereoRig& rig) {
   return flip * stereo::decompose(rig.left.P).R_CW;
 }
 
-void save_gltf(const std::string& path, const std::string& scene_name, const std::vector<TriangleMesh>& meshes,
-               const Mat3& R_gltf_scene) {
+namespace {
+
+tinygltf::Model gltf_model(const std::string& scene_name, const std::vector<TriangleMesh>& meshes, const Mat3& R_gltf_scene) {
   tinygltf::Model model;
   model.asset.version = "2.0";
   model.asset.generator = "vgrasp model";
@@ -260,10 +262,27 @@ void save_gltf(const std::string& path, const std::string& scene_name, const std
   if (!buffer.data.empty()) model.buffers.push_back(buffer);
   model.scenes.push_back(scene);
   model.defaultScene = 0;
+  return model;
+}
+
+}  // namespace
+
+void save_gltf(const std::string& path, const std::string& scene_name, const std::vector<TriangleMesh>& meshes,
+               const Mat3& R_gltf_scene) {
+  tinygltf::Model model = gltf_model(scene_name, meshes, R_gltf_scene);
   const bool binary = path.size() > 4 && path.substr(path.size() - 4) == ".glb";
   tinygltf::TinyGLTF writer;
   if (!writer.WriteGltfSceneToFile(&model, path, true, true, true, binary))
     throw std::runtime_error(path + ": cannot write glTF");
+}
+
+std::string glb_bytes(const std::string& scene_name, const std::vector<TriangleMesh>& meshes, const Mat3& R_gltf_scene) {
+  tinygltf::Model model = gltf_model(scene_name, meshes, R_gltf_scene);
+  std::ostringstream out;
+  tinygltf::TinyGLTF writer;
+  if (!writer.WriteGltfSceneToStream(&model, out, false, true))
+    throw std::runtime_error("glTF of scene '" + scene_name + "': cannot be written");
+  return out.str();
 }
 
 }  // namespace vgrasp::io

@@ -89,6 +89,7 @@ v1::Envelope answer_model_request(const v1::ModelRequest& req, const std::option
   }
   for (const auto& e : scene.errors) r.add_errors(e);
   r.set_scene_json(io::scene_to_json(scene, *rig).dump());
+  r.set_scene_glb(io::glb_bytes(scene.name, stereo::scene_meshes(scene), io::viewer_rotation(*rig)));
   r.set_compute_time_s(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   return out;
 }

@@ -148,4 +148,5 @@ $("model-delete").onclick = () => modelling.deleteObject();
 $("model-run").onclick = () => modelling.run();
 $("model-save-script").onclick = () => modelling.saveScript();
 $("model-save-scene").onclick = () => modelling.saveScene();
+$("model-save-gltf").onclick = () => modelling.saveGltf();
 connect();

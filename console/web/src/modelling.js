@@ -187,6 +187,13 @@ export class Modelling {
 
   saveScript() { download(`${this.script.scene || "scene"}.yaml`, this.yaml(), "text/yaml"); }
   saveScene() { if (this.result) download("scene.json", this.result.scene_json, "application/json"); }
+  /** The meshes as binary glTF (+Y up, metres), as the vision server wrote them. */
+  saveGltf() {
+    if (!this.result || !this.result.scene_glb) return;
+    const bin = atob(this.result.scene_glb), bytes = new Uint8Array(bin.length);
+    for (let i = 0; i < bin.length; ++i) bytes[i] = bin.charCodeAt(i);
+    download(`${this.script.scene || "scene"}.glb`, bytes, "model/gltf-binary");
+  }
 
   status(text) { this.ui.status.textContent = text; }
 

@@ -10,8 +10,8 @@
 //   * the 3-D view draws the robot where its pelvis projects;
 //   * the modelling flow on the shipped example pair returns its three objects, also with
 //     one of them drawn again by hand;
-//   * closing the browser does not change the vision server's frame rate (all on one
-//     machine here, the browser's own drawing included: within 15 %);
+//   * a browser that stops reading, or goes away, does not change the vision server's
+//     frame rate (within 10 %);
 //   * the console also serves https / wss (--tls-cert) with the same page.
 // Screenshots go to the folder given (docs/images/ in the docs).
 // Usage: node console_test.mjs BUILD_DIR SCREENSHOT_DIR
@@ -197,16 +197,34 @@ if (names.join() !== "ball,box,can") await fail(`modelled ${JSON.stringify(after
 const r1 = radius(after);
 if (!(r0 > 0 && Math.abs(r1 - r0) / r0 < 0.03))
   await fail(`the ball drawn again has radius ${r1 * 1e3} mm, the example's ${r0 * 1e3} mm`);
+// The glTF the page saves: binary glTF 2.0 ("glTF" magic, version 2) that the validator passes.
+const glb = await page.evaluate(() => window.vgrasp.modelling.result.scene_glb);
+const glbPath = path.join(tmp, "scene.glb");
+fs.writeFileSync(glbPath, Buffer.from(glb, "base64"));
+const magic = fs.readFileSync(glbPath).subarray(0, 8);
+if (magic.toString("latin1", 0, 4) !== "glTF" || magic.readUInt32LE(4) !== 2) await fail("the page's glTF is not binary glTF 2.0");
+const validated = await new Promise((resolve) => {
+  const v = spawn(process.execPath, [path.join(path.dirname(new URL(import.meta.url).pathname), "gltf_validate.mjs"), glbPath],
+                  { stdio: ["ignore", "pipe", "inherit"] });
+  let out = "";
+  v.stdout.on("data", (d) => (out += d));
+  v.on("exit", (code) => resolve({ code, out }));
+});
+if (validated.code !== 0) await fail("glTF-Validator on the page's glTF: " + validated.out);
 const drawn3d = await page.evaluate(() => window.vgrasp.view.modelCount);
 if (drawn3d < 3) await fail(`${drawn3d} primitives in the 3-D view`);
 console.log(`modelling: ${names.join(", ")} from the example pair; the ball drawn again by hand: radius ` +
-            `${(r1 * 1e3).toFixed(2)} mm (the example's rectangles: ${(r0 * 1e3).toFixed(2)} mm); ${drawn3d} primitives in 3-D`);
+            `${(r1 * 1e3).toFixed(2)} mm (the example's rectangles: ${(r0 * 1e3).toFixed(2)} mm); ${drawn3d} primitives in 3-D; ` +
+            `its glTF valid (${validated.out.trim().split(": ")[1]})`);
 await page.evaluate(() => document.getElementById("model-panel").scrollIntoView());
 await page.screenshot({ path: path.join(shots, "console_modelling.jpg"), type: "jpeg", quality: 80 });
 await page.evaluate(() => window.scrollTo(0, 0));
 
-// A browser that goes away costs the vision server nothing: its frame rate (frames captured
-// per second, from the server's own observations) with the page open and after it closed.
+// A browser that goes away, or one that stops reading, costs the vision server nothing: its
+// frame rate (frames captured per second, from the server's own observations) with no
+// browser, and with a WebSocket client that connected and never reads (its images wait,
+// conflated, in the console). With the real page streaming the rate is printed too: on this
+// one 2-core machine the browser's own drawing takes CPU from the simulator's renderer.
 function rate(fromMs, toMs) {
   let n = 0;
   for (const line of read("observations").split("\n")) {
@@ -217,15 +235,29 @@ function rate(fromMs, toMs) {
   }
   return n / ((toMs - fromMs) / 1000);
 }
-const t0 = Date.now();
-await new Promise((r) => setTimeout(r, 3000));
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+let t0 = Date.now();
+await sleep(3000);
 const withBrowser = rate(t0, Date.now());
 await page.close();
-const t1 = Date.now() + 500;
-await new Promise((r) => setTimeout(r, 3500));
-const without = rate(t1, Date.now());
-if (!(withBrowser > 0.85 * without && withBrowser > 5)) await fail(`frame rate ${withBrowser.toFixed(1)} Hz with the browser, ${without.toFixed(1)} Hz without`);
-console.log(`vision server: ${withBrowser.toFixed(1)} frames/s with the browser streaming images, ${without.toFixed(1)} without`);
+await sleep(500);
+t0 = Date.now();
+await sleep(3000);
+const without = rate(t0, Date.now());
+const stalled = net.connect(Number(new URL(url).port), "127.0.0.1");
+stalled.on("error", () => {});
+stalled.write("GET /ws HTTP/1.1\r\nHost: 127.0.0.1\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n" +
+              "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n\r\n");
+stalled.pause();  // and never read again
+await sleep(1500);
+t0 = Date.now();
+await sleep(3000);
+const withStalled = rate(t0, Date.now());
+stalled.destroy();
+if (!(withStalled > 0.9 * without && without > 20))
+  await fail(`frame rate ${withStalled.toFixed(1)} Hz with a stalled browser, ${without.toFixed(1)} Hz with none`);
+console.log(`vision server: ${without.toFixed(1)} frames/s with no browser, ${withStalled.toFixed(1)} with one that never ` +
+            `reads, ${withBrowser.toFixed(1)} with the page streaming images on this machine`);
 const page2 = await browser.newPage();
 await page2.setViewport({ width: 1360, height: 1100 });
 page2.on("console", (m) => { if (m.type() === "error") pageErrors.push(m.text()); });

@@ -36,5 +36,8 @@ Mat3 viewer_rotation(const stereo::StereoRig& rig);
 /// std::runtime_error when it cannot.
 void save_gltf(const std::string& path, const std::string& scene_name,
                const std::vector<stereo::TriangleMesh>& meshes, const Mat3& R_gltf_scene = Mat3::Identity());
+/// The same as binary glTF (.glb) in memory.
+std::string glb_bytes(const std::string& scene_name, const std::vector<stereo::TriangleMesh>& meshes,
+                      const Mat3& R_gltf_scene = Mat3::Identity());
 
 }  // namespace vgrasp::io
