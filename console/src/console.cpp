@@ -440,18 +440,13 @@ struct Console::Impl : std::enable_shared_from_this<Console::Impl> {
       } else {
         if (!m.contains("range") || !m["range"].is_array() || m["range"].size() != 6)
           return reply(b, id, false, "hsv: expected range [hmin, hmax, smin, smax, vmin, vmax]");
-        std::uint32_t r[6];
+        int r[6];
         for (int i = 0; i < 6; ++i) {
-          if (!m["range"][i].is_number_unsigned()) return reply(b, id, false, "hsv: range values must be unsigned integers");
-          r[i] = m["range"][i].get<std::uint32_t>();
+          if (!m["range"][i].is_number_integer() || m["range"][i].get<long>() < 0 || m["range"][i].get<long>() > 255)
+            return reply(b, id, false, "hsv: range values must be integers 0..255");
+          r[i] = m["range"][i].get<int>();
         }
-        auto* h = t->mutable_hsv();
-        h->set_hue_min(r[0]);
-        h->set_hue_max(r[1]);
-        h->set_sat_min(r[2]);
-        h->set_sat_max(r[3]);
-        h->set_val_min(r[4]);
-        h->set_val_max(r[5]);
+        proto::to_proto(vision::HsvRange{r[0], r[1], r[2], r[3], r[4], r[5]}, *t->mutable_hsv());
       }
       if (const std::string p = proto::validate(*t); !p.empty()) return reply(b, id, false, "SetTarget: " + p);
       return forward(b, id, vision.get(), "vision server", std::move(e));

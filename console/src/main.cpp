@@ -10,6 +10,7 @@
 #include "vgrasp/io/log.hpp"
 #include "vgrasp/io/token_file.hpp"
 #include "vgrasp/net/security_cli.hpp"
+#include "vgrasp/net/shutdown.hpp"
 
 #ifndef VGRASP_CONSOLE_WEB_DIR
 #define VGRASP_CONSOLE_WEB_DIR ""
@@ -85,27 +86,14 @@ int main(int argc, char** argv) {
     c.start();
     std::cout << "console: open " << (o.tls ? "https://" : "http://") << (o.bind_address == "0.0.0.0" ? "HOST" : o.bind_address) << ":" << c.port()
               << "/" << (o.console_token.empty() ? "  (read only)" : "") << std::endl;
-    net::asio::signal_set signals(io, SIGINT, SIGTERM);
-    net::asio::steady_timer stop_timer(io);
-    auto shutdown = [&](const std::string& why) {
+    net::ShutdownTriggers triggers(io, duration_s, [&](const std::string& why) {
       const auto s = c.stats();
       log::info("shutting down ({}): {} browsers, {} HTTP requests, {} images in, {} out ({} replaced for slow browsers), "
                 "{} commands forwarded, {} refused",
                 why, s.browsers, s.http_requests, s.images_in, s.images_out, s.images_replaced, s.commands, s.refused);
       c.stop();
-      signals.cancel();
-      stop_timer.cancel();
       io.stop();
-    };
-    signals.async_wait([&](const boost::system::error_code& ec, int sig) {
-      if (!ec) shutdown(sig == SIGINT ? "SIGINT" : "SIGTERM");
     });
-    if (duration_s > 0) {
-      stop_timer.expires_after(std::chrono::seconds(duration_s));
-      stop_timer.async_wait([&](const boost::system::error_code& ec) {
-        if (!ec) shutdown("--duration reached");
-      });
-    }
     io.run();
     return 0;
   } catch (const std::exception& e) {

@@ -11,6 +11,7 @@
 #include "vgrasp/io/robot_description_yaml.hpp"
 #include "vgrasp/io/token_file.hpp"
 #include "vgrasp/net/security_cli.hpp"
+#include "vgrasp/net/shutdown.hpp"
 
 using namespace vgrasp;
 
@@ -80,28 +81,15 @@ int main(int argc, char** argv) {
               o.auth_token.empty() ? "off (no --auth-token-file: read only)"
                                    : (o.command_token.empty() ? "on" : "on, with --command-token-file"));
     std::cout << "dds_bridge: ready" << std::endl;
-    net::asio::signal_set signals(io, SIGINT, SIGTERM);
-    net::asio::steady_timer stop_timer(io);
-    auto shutdown = [&](const std::string& why) {
+    net::ShutdownTriggers triggers(io, duration_s, [&](const std::string& why) {
       for (const auto& s : bridge.stats())
         log::info("{} ({}): {} messages and {} images published, {} invalid dropped, {} commands forwarded, {} refused, "
                   "{} connections",
                   s.ros_namespace, s.endpoint, s.messages, s.images, s.invalid, s.commands, s.refused, s.connections);
       log::info("shutting down: {}", why);
       bridge.stop();
-      signals.cancel();
-      stop_timer.cancel();
       io.stop();
-    };
-    signals.async_wait([&](const boost::system::error_code& ec, int sig) {
-      if (!ec) shutdown(sig == SIGINT ? "SIGINT" : "SIGTERM");
     });
-    if (duration_s > 0) {
-      stop_timer.expires_after(std::chrono::seconds(duration_s));
-      stop_timer.async_wait([&](const boost::system::error_code& ec) {
-        if (!ec) shutdown("--duration reached");
-      });
-    }
     bridge.start();
     io.run();
     return 0;

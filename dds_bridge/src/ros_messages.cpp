@@ -259,13 +259,16 @@ std::optional<v1::SetTarget> from_ros(const vgrasp_msgs_msg_dds__SetTarget_& t, 
     out.mutable_pick()->mutable_pixel()->set_v_px(t.v_px);
     out.mutable_pick()->set_patch_radius_px(t.patch_radius_px);
   } else if (t.mode == kSetTargetHsv) {
-    auto* r = out.mutable_hsv();
-    r->set_hue_min(t.hue_min);
-    r->set_hue_max(t.hue_max);
-    r->set_sat_min(t.sat_min);
-    r->set_sat_max(t.sat_max);
-    r->set_val_min(t.val_min);
-    r->set_val_max(t.val_max);
+    const std::uint32_t v[6] = {t.hue_min, t.hue_max, t.sat_min, t.sat_max, t.val_min, t.val_max};
+    static const char* names[6] = {"hue_min", "hue_max", "sat_min", "sat_max", "val_min", "val_max"};
+    for (int i = 0; i < 6; ++i)
+      if (v[i] > 255) {
+        error = std::string("SetTarget: ") + names[i] + ": expected 0..255 (hue 0..179), got " + std::to_string(v[i]);
+        return std::nullopt;
+      }
+    proto::to_proto(vision::HsvRange{static_cast<int>(v[0]), static_cast<int>(v[1]), static_cast<int>(v[2]),
+                                     static_cast<int>(v[3]), static_cast<int>(v[4]), static_cast<int>(v[5])},
+                    *out.mutable_hsv());
   } else {
     error = "SetTarget: mode: expected 1 (pick) or 2 (hsv), got " + std::to_string(t.mode);
     return std::nullopt;
