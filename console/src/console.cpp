@@ -363,7 +363,13 @@ struct Console::Impl : std::enable_shared_from_this<Console::Impl> {
       json j = to_json(st, "status");
       if (st.has_robot()) j["chains"] = robot_chains(options.description, st.robot());
       if (st.has_robot() && st.robot().has_x_wb()) j["X_WB"] = pose_json(proto::from_proto(st.robot().x_wb()));
-      if (st.has_x_wo()) j["X_WO"] = pose_json(proto::from_proto(st.x_wo()));
+      if (st.has_x_wo()) {
+        const Pose X_WO = proto::from_proto(st.x_wo());
+        j["X_WO"] = pose_json(X_WO);
+        const auto& b = st.box_size_m();
+        if (b.x() > 0 && b.y() > 0 && b.z() > 0 && b.x() < 5 && b.y() < 5 && b.z() < 5)
+          j["box"] = {{"X_W", pose_json(X_WO * Eigen::Translation3d(0, 0, -0.5 * b.z()))}, {"size_m", {b.x(), b.y(), b.z()}}};
+      }
       last_status = bytes(j);
       broadcast({Browser::kStatus, last_status, nullptr});
       return;

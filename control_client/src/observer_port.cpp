@@ -28,6 +28,9 @@ v1::ControlStatus make_control_status(const Behaviour& behaviour, const RobotSta
     proto::to_proto(*X_WO, *s.mutable_x_wo());
   }
   s.set_robot_name(robot_name);
+  s.mutable_box_size_m()->set_x(behaviour.box().width_m);
+  s.mutable_box_size_m()->set_y(behaviour.box().height_m);
+  s.mutable_box_size_m()->set_z(behaviour.box().depth_m);
   return s;
 }
 

@@ -81,6 +81,22 @@ export class FloorMap {
     }
     ctx.stroke();
     ctx.setLineDash([]);
+    if (status.box) {  // its footprint: the corners of the box's bottom, seen from above
+      const [bw, bx, by, bz] = status.box.X_W.q_wxyz, [sx, , sz] = status.box.size_m, c = status.box.X_W.p;
+      const rot = (v) => {  // the box's rotation applied to v
+        const tx = 2 * (by * v[2] - bz * v[1]), ty = 2 * (bz * v[0] - bx * v[2]), tz = 2 * (bx * v[1] - by * v[0]);
+        return [v[0] + bw * tx + (by * tz - bz * ty), v[1] + bw * ty + (bz * tx - bx * tz), v[2] + bw * tz + (bx * ty - by * tx)];
+      };
+      ctx.fillStyle = "#bdbdbd";
+      ctx.beginPath();
+      [[-1, -1], [1, -1], [1, 1], [-1, 1]].forEach(([i, k], n) => {
+        const d = rot([i * sx / 2, 0, k * sz / 2]);
+        const q = sc([c[0] + d[0], c[1] + d[1]]);
+        n ? ctx.lineTo(...q) : ctx.moveTo(...q);
+      });
+      ctx.closePath();
+      ctx.fill();
+    }
     if (marker) {
       const m = sc(marker);
       ctx.fillStyle = "#c62828";

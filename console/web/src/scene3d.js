@@ -1,6 +1,7 @@
 // The robot in 3-D (three.js): its chains as the control client's kinematics places them
 // (the console computes the joint positions from config/robot/suralp.yaml and the robot
-// state), the floor, and the marker where the behaviour estimates it. Z up, metres.
+// state), the floor, the marker where the behaviour estimates it and the box it assumes
+// the marker is on. Z up, metres.
 import * as THREE from "three";
 import { OrbitControls } from "three/examples/jsm/controls/OrbitControls.js";
 
@@ -31,6 +32,9 @@ export class Scene3D {
     this.marker = new THREE.Mesh(new THREE.BoxGeometry(0.05, 0.05, 0.01), new THREE.MeshStandardMaterial({ color: 0xd32f2f }));
     this.marker.visible = false;
     this.scene.add(this.marker);
+    this.box = new THREE.Mesh(new THREE.BoxGeometry(1, 1, 1), new THREE.MeshStandardMaterial({ color: 0xeeeeee }));
+    this.box.visible = false;
+    this.scene.add(this.box);
     this.linkMaterial = new THREE.MeshStandardMaterial({ color: 0x37474f });
     this.jointMaterial = new THREE.MeshStandardMaterial({ color: 0xff8f00 });
     this.pelvis = null;
@@ -81,6 +85,13 @@ export class Scene3D {
       this.marker.position.set(...status.X_WO.p);
       this.marker.quaternion.set(x, y, z, w);
       this.marker.visible = true;
+    }
+    if (status.box) {  // the box the behaviour assumes the marker is on (x_O width, y_O height, z_O depth)
+      const [w, x, y, z] = status.box.X_W.q_wxyz;
+      this.box.position.set(...status.box.X_W.p);
+      this.box.quaternion.set(x, y, z, w);
+      this.box.scale.set(...status.box.size_m);
+      this.box.visible = true;
     }
     this.render();
   }

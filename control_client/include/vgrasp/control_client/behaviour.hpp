@@ -122,6 +122,8 @@ class Behaviour {
   const std::optional<control::GraspDecision>& last_decision() const { return decision_; }
   /// Latest estimate of the marker in the world frame (odometry W), when seen.
   const std::optional<Pose>& X_WO_estimate() const { return X_WO_; }
+  /// The box the marker is on, as configured (box.*).
+  const control::BoxDimensions& box() const { return cfg_.box; }
   BehaviourTrace& trace() { return trace_; }
 
  private:
