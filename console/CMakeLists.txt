@@ -1,7 +1,7 @@
 # console: the operator's web console (Boost.Beast HTTP + WebSocket) and its page.
 vgrasp_add_library(NAME console_lib
   SOURCES src/console.cpp
-  PUBLIC_DEPS vgrasp::net vgrasp::io vgrasp::common nlohmann_json::nlohmann_json)
+  PUBLIC_DEPS vgrasp::net vgrasp::io vgrasp::common nlohmann_json::nlohmann_json OpenSSL::Crypto)
 vgrasp_add_executable(NAME console SOURCES src/main.cpp DEPS vgrasp::console_lib CLI11::CLI11)
 
 # The page: src/ bundled by esbuild (from npm, pinned by package-lock.json; scripts/setup

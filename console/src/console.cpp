@@ -13,9 +13,11 @@
 #include <boost/beast/websocket.hpp>
 #include <google/protobuf/util/json_util.h>
 #include <nlohmann/json.hpp>
+#include <openssl/evp.h>
 
 #include "vgrasp/control/kinematics.hpp"
 #include "vgrasp/io/log.hpp"
+#include "vgrasp/io/scene_export.hpp"
 #include "vgrasp/net/auth.hpp"
 #include "vgrasp/proto/convert.hpp"
 #include "vgrasp/proto/robot_convert.hpp"
@@ -46,11 +48,6 @@ json to_json(const google::protobuf::Message& m, const char* type) {
 
 json point(const Vec3& p) { return json::array({p.x(), p.y(), p.z()}); }
 
-json pose_json(const Pose& X) {
-  const Eigen::Quaterniond q(X.rotation());
-  return {{"p", point(X.translation())}, {"q_wxyz", {q.w(), q.x(), q.y(), q.z()}}};
-}
-
 /// The robot's chains in W, from the description's kinematics at the state's joints (the
 /// same functions the control client uses): what the page's 3D view draws.
 json robot_chains(const control::RobotDescription& d, const v1::RobotState& rs) {
@@ -75,32 +72,16 @@ json robot_chains(const control::RobotDescription& d, const v1::RobotState& rs) 
   return chains;
 }
 
-/// RFC 4648 base64 (the browser's btoa); false on any other character or a bad length.
+/// RFC 4648 base64 (the browser's btoa), decoded by OpenSSL; false when it is not base64.
 bool base64_decode(const std::string& in, std::string& out) {
-  static const std::string chars = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  if (in.size() % 4 != 0) return false;
-  out.clear();
-  out.reserve(in.size() / 4 * 3);
-  std::uint32_t acc = 0;
-  int bits = 0;
-  std::size_t pad = 0;
-  for (std::size_t i = 0; i < in.size(); ++i) {
-    const char c = in[i];
-    if (c == '=') {
-      if (i + 2 < in.size()) return false;
-      ++pad;
-      continue;
-    }
-    if (pad) return false;
-    const auto k = chars.find(c);
-    if (k == std::string::npos) return false;
-    acc = (acc << 6) | static_cast<std::uint32_t>(k);
-    bits += 6;
-    if (bits >= 8) {
-      bits -= 8;
-      out.push_back(static_cast<char>((acc >> bits) & 0xFF));
-    }
-  }
+  if (in.size() % 4 != 0 || in.size() > (std::size_t{1} << 30)) return false;
+  out.resize(in.size() / 4 * 3);
+  const int n = EVP_DecodeBlock(reinterpret_cast<unsigned char*>(out.data()),
+                                reinterpret_cast<const unsigned char*>(in.data()), static_cast<int>(in.size()));
+  if (n < 0) return false;
+  std::size_t pad = 0;  // EVP_DecodeBlock counts the padding's zero bytes
+  for (auto it = in.rbegin(); it != in.rend() && *it == '=' && pad < 2; ++it) ++pad;
+  out.resize(static_cast<std::size_t>(n) - pad);
   return true;
 }
 
@@ -194,7 +175,6 @@ struct Console::Impl : std::enable_shared_from_this<Console::Impl> {
   // Commands in flight: upstream request id -> (browser, its id).
   std::map<std::uint64_t, std::pair<std::weak_ptr<Browser>, std::uint64_t>> pending;
   std::uint64_t next_request = 1;
-  std::map<std::uint64_t, bool> model_requests;  ///< upstream ids of ModelRequests in flight
   bool stopped = false;
   std::uint16_t port = 0;
   std::string examples_index = "[]";
@@ -339,7 +319,6 @@ struct Console::Impl : std::enable_shared_from_this<Console::Impl> {
       }
       case v1::Envelope::kModelResult: {
         const auto& r = e.model_result();
-        model_requests.erase(r.request_id());
         const auto it = pending.find(r.request_id());
         if (it == pending.end()) return;
         if (auto b = it->second.first.lock()) {
@@ -351,7 +330,6 @@ struct Console::Impl : std::enable_shared_from_this<Console::Impl> {
         return;
       }
       default:
-        if (e.has_error()) model_requests.erase(e.error().request_id());
         on_common(e);
     }
   }
@@ -362,13 +340,13 @@ struct Console::Impl : std::enable_shared_from_this<Console::Impl> {
       if (!proto::validate(st).empty()) return;
       json j = to_json(st, "status");
       if (st.has_robot()) j["chains"] = robot_chains(options.description, st.robot());
-      if (st.has_robot() && st.robot().has_x_wb()) j["X_WB"] = pose_json(proto::from_proto(st.robot().x_wb()));
+      if (st.has_robot() && st.robot().has_x_wb()) j["X_WB"] = io::pose_to_json(proto::from_proto(st.robot().x_wb()));
       if (st.has_x_wo()) {
         const Pose X_WO = proto::from_proto(st.x_wo());
-        j["X_WO"] = pose_json(X_WO);
+        j["X_WO"] = io::pose_to_json(X_WO);
         const auto& b = st.box_size_m();
         if (b.x() > 0 && b.y() > 0 && b.z() > 0 && b.x() < 5 && b.y() < 5 && b.z() < 5)
-          j["box"] = {{"X_W", pose_json(X_WO * Eigen::Translation3d(0, 0, -0.5 * b.z()))}, {"size_m", {b.x(), b.y(), b.z()}}};
+          j["box"] = {{"X_W", io::pose_to_json(X_WO * Eigen::Translation3d(0, 0, -0.5 * b.z()))}, {"size_m", {b.x(), b.y(), b.z()}}};
       }
       last_status = bytes(j);
       broadcast({Browser::kStatus, last_status, nullptr});
@@ -474,7 +452,6 @@ struct Console::Impl : std::enable_shared_from_this<Console::Impl> {
           mf->set_content(std::move(decoded));
         }
       if (const std::string p = proto::validate(*r); !p.empty()) return reply(b, id, false, "ModelRequest: " + p);
-      model_requests[next_request] = true;
       return forward(b, id, vision.get(), "vision server", std::move(e));
     }
     if (type == "control") {

@@ -12,7 +12,7 @@ namespace vgrasp::control_client {
 v1::ControlStatus make_control_status(const Behaviour& behaviour, const RobotState& rs, const std::string& robot_name) {
   v1::ControlStatus s;
   s.set_t_s(rs.t_s);
-  s.set_time_ns(std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count());
+  s.set_time_ns(net::wall_time_ns());
   s.set_state(to_string(behaviour.state()));
   s.set_reason(behaviour.reason());
   s.set_final(behaviour.finished());

@@ -34,9 +34,7 @@ Upstream parse_upstream(const std::string& spec, const std::string& flag, bool c
 
 namespace {
 
-std::int64_t now_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
+std::int64_t now_ns() { return net::wall_time_ns(); }
 
 /// Bridge request ids to the DDS side's, bounded (the oldest forgotten first).
 class PendingRequests {

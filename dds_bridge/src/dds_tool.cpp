@@ -23,6 +23,7 @@
 #include "vgrasp/dds_bridge/dds.hpp"
 #include "vgrasp/dds_bridge/ros_messages.hpp"
 #include "vgrasp/io/token_file.hpp"
+#include "vgrasp/net/session.hpp"
 
 using namespace vgrasp;
 using namespace vgrasp::dds_bridge;
@@ -33,9 +34,7 @@ namespace {
 volatile std::sig_atomic_t g_stop = 0;
 extern "C" void on_signal(int) { g_stop = 1; }
 
-std::int64_t now_ns() {
-  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
+std::int64_t now_ns() { return net::wall_time_ns(); }
 
 json header(const std_msgs_msg_dds__Header_& h) {
   return {{"frame_id", h.frame_id ? h.frame_id : ""}, {"stamp_ns", unix_ns(h.stamp)},

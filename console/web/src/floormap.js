@@ -13,7 +13,7 @@ export class FloorMap {
   update(status) {
     this.status = status;
     if (status.X_WB) {
-      const p = status.X_WB.p;
+      const p = status.X_WB.translation_m;
       const last = this.path[this.path.length - 1];
       if (!last || Math.hypot(p[0] - last[0], p[1] - last[1]) > 0.005) this.path.push([p[0], p[1]]);
       if (this.path.length > 5000) this.path.shift();
@@ -28,7 +28,7 @@ export class FloorMap {
     ctx.fillRect(0, 0, w, h);
     if (!status || !status.X_WB) return;
     const pts = this.path.slice();
-    const marker = status.X_WO ? status.X_WO.p : null;
+    const marker = status.X_WO ? status.X_WO.translation_m : null;
     if (marker) pts.push([marker[0], marker[1]]);
     let minx = Math.min(...pts.map((p) => p[0])) - 0.5, maxx = Math.max(...pts.map((p) => p[0])) + 0.5;
     let miny = Math.min(...pts.map((p) => p[1])) - 0.5, maxy = Math.max(...pts.map((p) => p[1])) + 0.5;
@@ -51,9 +51,9 @@ export class FloorMap {
     this.path.forEach((p, i) => (i ? ctx.lineTo(...sc(p)) : ctx.moveTo(...sc(p))));
     ctx.stroke();
     // Heading from the pelvis quaternion (yaw).
-    const [qw, qx, qy, qz] = status.X_WB.q_wxyz;
+    const [qw, qx, qy, qz] = status.X_WB.rotation_wxyz;
     let yaw = Math.atan2(2 * (qw * qz + qx * qy), 1 - 2 * (qy * qy + qz * qz));
-    let [px, py] = status.X_WB.p;
+    let [px, py] = status.X_WB.translation_m;
     const here = sc([px, py]);
     ctx.fillStyle = "#1565c0";
     ctx.beginPath(); ctx.arc(here[0], here[1], 6, 0, 2 * Math.PI); ctx.fill();
@@ -82,7 +82,7 @@ export class FloorMap {
     ctx.stroke();
     ctx.setLineDash([]);
     if (status.box) {  // its footprint: the corners of the box's bottom, seen from above
-      const [bw, bx, by, bz] = status.box.X_W.q_wxyz, [sx, , sz] = status.box.size_m, c = status.box.X_W.p;
+      const [bw, bx, by, bz] = status.box.X_W.rotation_wxyz, [sx, , sz] = status.box.size_m, c = status.box.X_W.translation_m;
       const rot = (v) => {  // the box's rotation applied to v
         const tx = 2 * (by * v[2] - bz * v[1]), ty = 2 * (bz * v[0] - bx * v[2]), tz = 2 * (bx * v[1] - by * v[0]);
         return [v[0] + bw * tx + (by * tz - bz * ty), v[1] + bw * ty + (bz * tx - bx * tz), v[2] + bw * tz + (bx * ty - by * tx)];

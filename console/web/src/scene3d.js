@@ -81,14 +81,14 @@ export class Scene3D {
     }
     this.pelvis = status.chains[0].points_W[0];
     if (status.X_WO) {
-      const [w, x, y, z] = status.X_WO.q_wxyz;
-      this.marker.position.set(...status.X_WO.p);
+      const [w, x, y, z] = status.X_WO.rotation_wxyz;
+      this.marker.position.set(...status.X_WO.translation_m);
       this.marker.quaternion.set(x, y, z, w);
       this.marker.visible = true;
     }
     if (status.box) {  // the box the behaviour assumes the marker is on (x_O width, y_O height, z_O depth)
-      const [w, x, y, z] = status.box.X_W.q_wxyz;
-      this.box.position.set(...status.box.X_W.p);
+      const [w, x, y, z] = status.box.X_W.rotation_wxyz;
+      this.box.position.set(...status.box.X_W.translation_m);
       this.box.quaternion.set(x, y, z, w);
       this.box.scale.set(...status.box.size_m);
       this.box.visible = true;

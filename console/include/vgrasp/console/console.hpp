@@ -14,7 +14,8 @@
 //   console -> page: hello {needs_token, read_only, version}, auth {ok, detail}, links
 //     {vision, control}, camera_info {...CameraInfo}, observation {...MarkerObservation},
 //     image {frame_sequence, width_px, height_px, scale, capture_time_ns}, status
-//     {...ControlStatus, chains: [{name, points_W: [[x,y,z],...]}], marker_W}, reply {id, ok, detail}
+//     {...ControlStatus, chains: [{name, points_W: [[x,y,z],...]}], X_WB, X_WO, box {X_W, size_m}}
+//     (poses as io::pose_to_json writes them: translation_m, rotation_wxyz), reply {id, ok, detail}
 //   page -> console: auth {token}, pick {id, u, v, radius}, hsv {id, range: [6]},
 //     control {id, action: hold|resume|abort}, image_rate {hz},
 //     model {id, script (operator script YAML), files: [{name, base64}]} -> model_result {id, ...ModelResult}
