@@ -183,6 +183,15 @@ control::GraspDecision Behaviour::decide(const Pose& X_BO, const Vec6d& q_seed) 
     return d;
   }
   d.q_grasp = path.back();  // the grasp on the branch the approach follows
+  // A grasp includes its lift: a box held at the grasp point but not liftable is no grasp
+  // (under physics it stays on the table), so the robot walks on as for any other
+  // unreachable grasp.
+  const std::vector<Vec6d> lift = straight_line_path(d.target.X_BG, lift_pose(d), d.q_grasp);
+  if (lift.empty()) {
+    d.graspable = false;
+    d.reason = fmt::format("no straight lift of {:.3f} m from the grasp inside the arm's joint limits", cfg_.grasp.lift_height_m);
+    return d;
+  }
   path.push_back(d.q_pregrasp);
   const std::size_t approach_samples = path.size();
   // And the move from the arm's pose now to the pre-grasp, as a position-controlled arm
@@ -263,7 +272,7 @@ void Behaviour::approach_tick(const RobotState& rs) {
   if (d.graspable) {
     decision_ = d;
     reach_phase_ = 0;
-    // The lift pose, verified now, so LIFT never commands an unverified motion.
+    // The lift, verified by decide(), so LIFT never commands an unverified motion.
     const auto lift = straight_line_path(d.target.X_BG, lift_pose(d), d.q_grasp);
     lift_ok_ = !lift.empty();
     if (lift_ok_) q_lift_ = lift.back();

@@ -11,7 +11,22 @@
 #include "vgrasp/sim/mjcf.hpp"
 #include "vgrasp/sim/mujoco_model.hpp"
 
+#include <opencv2/imgproc.hpp>
+
 namespace vgrasp::sim {
+
+double support_margin(const std::vector<Pose>& X_WF_soles, double length_m, double width_m, const Vec2& p_W) {
+  if (X_WF_soles.empty()) return -std::numeric_limits<double>::infinity();
+  std::vector<cv::Point2f> corners, hull;
+  for (const Pose& X : X_WF_soles)
+    for (const double sx : {-0.5, 0.5})
+      for (const double sy : {-0.5, 0.5}) {
+        const Vec3 c = X * Vec3(sx * length_m, sy * width_m, 0.0);
+        corners.emplace_back(static_cast<float>(c.x()), static_cast<float>(c.y()));
+      }
+  cv::convexHull(corners, hull);
+  return cv::pointPolygonTest(hull, cv::Point2f(static_cast<float>(p_W.x()), static_cast<float>(p_W.y())), true);
+}
 
 void hold_standing(MujocoModel& m, JointServo& servo, const control::RobotDescription& robot, const Pose& X_WB) {
   m.set_free_pose(m.joint("root"), X_WB * Pose(Eigen::Translation3d(0, 0, 0.002)));
@@ -121,6 +136,9 @@ PhysicsWalkResult walk_open_loop(const control::RobotDescription& robot, const P
   Vec2 mean = Vec2::Zero();
   long n = 0, n_sensor = 0;
   const int floor_geom = mj_name2id(m.model(), mjOBJ_GEOM, "floor");
+  const int sole_geom[2] = {mj_name2id(m.model(), mjOBJ_GEOM, "r_sole"), mj_name2id(m.model(), mjOBJ_GEOM, "l_sole")};
+  const int sole_site[2] = {m.site("r_sole"), m.site("l_sole")};
+  r.trace.reserve(static_cast<std::size_t>(r.duration_s / o.walking.dt_s) + 2);
   Pose X_WB_last_ref = X_WB_cmd;
   for (;;) {
     for (int k = 0; k < steps_per_tick; ++k) {
@@ -162,15 +180,37 @@ PhysicsWalkResult walk_open_loop(const control::RobotDescription& robot, const P
     // The same from the contact forces themselves (what the sensors should agree with).
     Vec3 cop_contacts = Vec3::Zero();
     double fz_contacts = 0;
+    bool in_contact[2] = {false, false};
     for (int c = 0; c < m.data()->ncon; ++c) {
       const mjContact& con = m.data()->contact[c];
       if (con.geom1 != floor_geom && con.geom2 != floor_geom) continue;
+      const int other = con.geom1 == floor_geom ? con.geom2 : con.geom1;
+      for (int k = 0; k < 2; ++k) in_contact[k] = in_contact[k] || other == sole_geom[k];
       mjtNum f6[6];
       mj_contactForce(m.model(), m.data(), c, f6);
       // Contact frame: rows of con.frame; the normal first. World z of the force on the robot:
       const double fz = std::abs(f6[0] * con.frame[2] + f6[1] * con.frame[5] + f6[2] * con.frame[8]);
       cop_contacts += fz * Vec3(con.pos[0], con.pos[1], con.pos[2]);
       fz_contacts += fz;
+    }
+    {
+      PhysicsWalkSample& sample = r.trace.emplace_back();
+      sample.t_s = ref.t_s;
+      sample.phase = ref.phase;
+      sample.zmp_ref = ref.p_W_zmp_ref;
+      sample.com_ref = ref.p_W_com;
+      const double* c = m.data()->subtree_com + 3 * pelvis;
+      sample.com_true = Vec3(c[0], c[1], c[2]);
+      sample.fz_right_n = -m.sensor_values(f_right)[2];
+      sample.fz_left_n = -m.sensor_values(f_left)[2];
+      if (fz_total > 100.0) sample.zmp_measured = (cop / fz_total).head<2>();
+      if (fz_contacts > 100.0) {
+        sample.zmp_contacts = (cop_contacts / fz_contacts).head<2>();
+        std::vector<Pose> soles;
+        for (int k = 0; k < 2; ++k)
+          if (in_contact[k]) soles.push_back(m.site_pose(sole_site[k]));
+        sample.support_margin_m = support_margin(soles, robot.foot_length_m, robot.foot_width_m, sample.zmp_contacts);
+      }
     }
     if (fz_total > 100.0) {
       const Vec2 e = (cop / fz_total).head<2>() - ref.p_W_zmp_ref;

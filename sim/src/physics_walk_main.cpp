@@ -1,6 +1,7 @@
 // physics_walk: the walking generator's gait under MuJoCo physics, open loop (no balance
 // stabiliser yet): does the robot of the description fall, and how far is the measured ZMP
 // from the reference? See sim/include/vgrasp/sim/physics_walk.hpp.
+#include <fstream>
 #include <iostream>
 #include <vector>
 
@@ -31,6 +32,8 @@ int main(int argc, char** argv) {
   app.add_option("--push", push, "a push on the pelvis: FX FY (N, world) for 0.1 s at --push-at")->expected(2);
   app.add_option("--push-at", o.push_at_s, "when to push (s)")->capture_default_str();
   app.add_option("--servo-settle", o.servo_settle_s, "the joint servo's settling time (s)")->capture_default_str();
+  std::string csv;
+  app.add_option("--csv", csv, "write one line per control tick (references, measured ZMP, CoM, forces, margin) to FILE");
   CLI11_PARSE(app, argc, argv);
   if (push.size() == 2) o.push_n = Vec3(push[0], push[1], 0.0);
   try {
@@ -52,6 +55,25 @@ int main(int argc, char** argv) {
                                   r.final_position_error_m * 1e3, r.final_yaw_rad * 57.2958, r.planned_yaw_rad * 57.2958,
                                   r.odometry_position_error_m * 1e3, r.odometry_yaw_error_rad * 57.2958,
                                   r.odometry_support_changes));
+    long inside = 0, counted = 0;
+    for (const auto& x : r.trace)
+      if (x.fz_right_n + x.fz_left_n > 100.0) {
+        ++counted;
+        inside += x.support_margin_m >= 0.015;
+      }
+    std::cout << fmt::format("physics_walk: contact ZMP at least 15 mm inside the support polygon in {:.1f} % of {} ticks on the feet\n",
+                             counted ? 100.0 * static_cast<double>(inside) / static_cast<double>(counted) : 0.0, counted);
+    if (!csv.empty()) {
+      std::ofstream f(csv);
+      if (!f) throw std::runtime_error("cannot write " + csv);
+      f << "t_s,phase,zmp_ref_x,zmp_ref_y,zmp_x,zmp_y,zmp_contacts_x,zmp_contacts_y,com_ref_x,com_ref_y,com_ref_z,com_x,com_y,com_z,"
+           "fz_right_n,fz_left_n,support_margin_m\n";
+      for (const auto& x : r.trace)
+        f << fmt::format("{:.3f},{},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f},{:.1f},{:.1f},{:.5f}\n",
+                         x.t_s, static_cast<int>(x.phase), x.zmp_ref.x(), x.zmp_ref.y(), x.zmp_measured.x(), x.zmp_measured.y(),
+                         x.zmp_contacts.x(), x.zmp_contacts.y(), x.com_ref.x(), x.com_ref.y(), x.com_ref.z(), x.com_true.x(),
+                         x.com_true.y(), x.com_true.z(), x.fz_right_n, x.fz_left_n, x.support_margin_m);
+    }
     return r.fell ? 3 : 0;
   } catch (const std::exception& e) {
     std::cerr << "physics_walk: " << e.what() << "\n";

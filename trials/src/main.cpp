@@ -1,5 +1,6 @@
 // sim_trials: N seeded random placements of the box (distance 0.5-2.5 m, bearing +-40 deg,
 // box yaw +-30 deg, lighting and noise varied), each run in the fast deterministic mode
+// with the kinematic robot or (--physics mujoco) the robot under MuJoCo physics
 // (trial.hpp) with the camera, and once more with perfect perception to decide whether the
 // placement is feasible at all (the oracle grasps it). Prints a progress bar, writes one
 // JSON line per run (trials.jsonl) and a summary (summary.txt, summary.json) into --out;
@@ -84,6 +85,10 @@ int main(int argc, char** argv) {
   app.add_option("--drop", latency.drop_probability, "share of observations that never arrive")->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));
   app.add_flag("--ideal", ideal, "the kind world: exact intrinsics, no latency, nothing dropped");
+  std::string physics = "kinematic";
+  app.add_option("--physics", physics, "the robot: kinematic (the model) or mujoco (under physics; the oracle too)")
+      ->check(CLI::IsMember({"kinematic", "mujoco"}))
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
   latency.mean_s = 1e-3 * latency_ms;
@@ -102,6 +107,7 @@ int main(int argc, char** argv) {
     if (latency.jitter_s != d.jitter_s) conditions += fmt::format(" --jitter-ms {}", jitter_ms);
     if (latency.drop_probability != d.drop_probability) conditions += fmt::format(" --drop {}", latency.drop_probability);
   }
+  if (physics != "kinematic") conditions += " --physics " + physics;
   try {
     log::setup_logging("sim_trials", verbose ? "info" : "warn");  // the behaviour logs every decision at info
     std::filesystem::create_directories(out);
@@ -111,7 +117,10 @@ int main(int argc, char** argv) {
     std::vector<Job> work;
     for (int i = 0; i < n; ++i)
       if (only < 0 || i == only)
-        for (auto m : modes) work.push_back({i, m, sim::trial_world(seed, i, camera_fps)});
+        for (auto m : modes) {
+          work.push_back({i, m, sim::trial_world(seed, i, camera_fps)});
+          work.back().world.physics = physics;
+        }
     if (work.empty()) throw std::runtime_error("--only " + std::to_string(only) + ": no such placement among " + std::to_string(n));
 
     // The vision side's camera: calibrated once per run, as on a real robot, from chessboard
@@ -217,14 +226,14 @@ int main(int argc, char** argv) {
 
     std::ostringstream summary;
     json js;
-    summary << "sim_trials: " << n << " placements, seed " << seed << ", camera " << camera_fps << " Hz, freshness "
+    summary << "sim_trials: " << n << " placements, seed " << seed << ", " << physics << " robot, camera " << camera_fps << " Hz, freshness "
             << freshness << " s, " << jobs << " thread(s), " << std::fixed << std::setprecision(1) << wall << " s wall\n"
             << "head camera calibration " << calibration_text << "\n"
             << fmt::format("observation latency {:.0f} ± {:.0f} ms, {:.1f} % dropped", 1e3 * latency.mean_s,
                            1e3 * latency.jitter_s, 100 * latency.drop_probability)
             << "\n";
     for (auto md : modes) {
-      std::uint64_t feasible = 0, ok = 0, infeasible = 0, clean = 0, false_claims = 0;
+      std::uint64_t feasible = 0, ok = 0, infeasible = 0, clean = 0, false_claims = 0, falls = 0, drops = 0;
       std::map<std::string, int> counts, infeasible_counts;
       std::vector<double> t_grasp, steps;
       double sim_s = 0, wall_s = 0;
@@ -235,6 +244,8 @@ int main(int argc, char** argv) {
         sim_s += c.sim_time_s;
         wall_s += c.wall_time_s;
         if (c.behaviour_claimed_grasp && !c.outcome.success()) ++false_claims;
+        falls += c.outcome.kind == sim::OutcomeKind::kFell;
+        drops += c.outcome.kind == sim::OutcomeKind::kDropped;
         if (c.outcome.success()) {
           t_grasp.push_back(c.outcome.t_s);
           steps.push_back(static_cast<double>(c.outcome.steps));
@@ -255,6 +266,7 @@ int main(int argc, char** argv) {
               << 100 * rate << " % (95 % interval " << 100 * lo << "-" << 100 * hi << " %)\n"
               << "  infeasible placements: " << infeasible << ", ended cleanly (unreachable/lost): " << clean << "\n"
               << "  grasps claimed by the behaviour but not judged: " << false_claims << "\n"
+              << "  falls: " << falls << ", boxes dropped: " << drops << "\n"
               << "  median time to grasp " << std::setprecision(1) << median(t_grasp) << " s, median steps "
               << std::setprecision(0) << median(steps) << "\n"
               << "  fast mode: " << std::setprecision(1) << sim_s << " s simulated in " << wall_s << " s of run time = "
@@ -284,12 +296,15 @@ int main(int argc, char** argv) {
                                                {"infeasible", infeasible},
                                                {"infeasible_clean", clean},
                                                {"false_grasp_claims", false_claims},
+                                               {"falls", falls},
+                                               {"dropped", drops},
                                                {"median_time_to_grasp_s", median(t_grasp)},
                                                {"median_steps", median(steps)},
                                                {"realtime_factor", wall_s > 0 ? sim_s / wall_s : 0},
                                                {"outcomes", counts}};
     }
     js["placements"] = n;
+    js["physics"] = physics;
     js["seed"] = seed;
     js["camera_fps"] = camera_fps;
     js["head_camera_calibration"] = calibration_text;

@@ -7,7 +7,9 @@
 // ZMP from the ankle force/torque sensors against the generator's reference, and where the
 // pelvis ends up against the plan.
 #include <cstdint>
+#include <limits>
 #include <string>
+#include <vector>
 
 #include "vgrasp/control/robot_description.hpp"
 #include "vgrasp/control/walking.hpp"
@@ -30,6 +32,21 @@ struct PhysicsWalkOptions {
   double push_at_s = 0.0, push_duration_s = 0.1;
 };
 
+/// One control tick of a walk, for plots (Fig. 3.10's layout) and for the targets' checks.
+struct PhysicsWalkSample {
+  double t_s = 0.0;
+  Vec2 zmp_ref = Vec2::Zero();       ///< the generator's ZMP reference, W
+  Vec2 zmp_measured = Vec2::Zero();  ///< from the ankle force/torque sensors (valid if fz_total_n > 100)
+  Vec2 zmp_contacts = Vec2::Zero();  ///< centre of pressure of the floor's contact forces
+  Vec3 com_ref = Vec3::Zero();       ///< the generator's CoM reference
+  Vec3 com_true = Vec3::Zero();      ///< the whole body's centre of mass (the physics' truth)
+  double fz_right_n = 0.0, fz_left_n = 0.0;  ///< the soles' vertical forces (sensors)
+  /// Distance from the contact forces' centre of pressure to the edge of the support polygon
+  /// (the soles in contact; negative outside).
+  double support_margin_m = 0.0;
+  control::SupportPhase phase = control::SupportPhase::kDouble;
+};
+
 struct PhysicsWalkResult {
   bool fell = false;
   double fell_at_s = -1.0;
@@ -47,9 +64,15 @@ struct PhysicsWalkResult {
   double odometry_position_error_m = 0.0, odometry_yaw_error_rad = 0.0;
   std::uint64_t odometry_support_changes = 0;
   std::string reason;               ///< why it fell, or an IK failure
+  std::vector<PhysicsWalkSample> trace;  ///< one per control tick
 };
 
 PhysicsWalkResult walk_open_loop(const control::RobotDescription& robot, const PhysicsWalkOptions& options);
+
+/// Signed distance (m) from p_W to the edge of the support polygon, the convex hull of the
+/// given soles (length x width rectangles centred on each X_WF, in its x-y plane); positive
+/// inside, -infinity without soles.
+double support_margin(const std::vector<Pose>& X_WF_soles, double length_m, double width_m, const Vec2& p_W);
 
 class MujocoModel;
 struct JointServo;
