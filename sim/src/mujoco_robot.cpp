@@ -36,9 +36,23 @@ MujocoRobot::MujocoRobot(control::RobotDescription description, MujocoRobotOptio
   Pose X0 = X_WB0;
   X0.translation().z() = pelvis_height;
   hold_standing(*model_, servo_, d_, X0);
-  X_W_plan_ = X_W_plan_end_ = Pose(Eigen::Translation3d(X0.translation().x(), X0.translation().y(), 0.0)) *
-                              Pose(Eigen::AngleAxisd(std::atan2(X0.linear()(1, 0), X0.linear()(0, 0)), Vec3::UnitZ()));
+  X_WB_cmd_ = X0;
   auto& m = *model_;
+  legs_ = std::make_unique<LegPostures>(d_, make_mjcf(d_, o_.world), o_.whole_body_com);
+  // The plans start where the body's CoM is (the whole body's with whole_body_com, whose
+  // height is then the LIPM's z_c), so the first step does not jerk the pelvis onto another
+  // point and the pelvis walks at the height the kinematic robot does.
+  Vec3 p_start = X0.translation();
+  if (o_.whole_body_com) {
+    m.forward();
+    const double* c = m.data()->subtree_com + 3 * m.body("pelvis");
+    p_start = Vec3(c[0], c[1], c[2]);
+    o_.walking.com_height_m = p_start.z() - 0.002;  // hold_standing's settling gap
+  }
+  if (o_.balance)
+    stabiliser_.emplace(o_.walking.com_height_m, o_.walking.gravity_m_s2, d_.foot_length_m, d_.foot_width_m, *o_.balance);
+  X_W_plan_ = X_W_plan_end_ = Pose(Eigen::Translation3d(p_start.x(), p_start.y(), 0.0)) *
+                              Pose(Eigen::AngleAxisd(std::atan2(X0.linear()(1, 0), X0.linear()(0, 0)), Vec3::UnitZ()));
   root_ = m.joint("root");
   pelvis_ = m.body("pelvis");
   gyro_ = m.sensor("imu_gyro");
@@ -117,6 +131,8 @@ void MujocoRobot::start_step(const control::StepCommand& s) {
   gen_->reset(control::make_footstep_plan(P, 2, path));
   X_W_plan_end_ = X_W_plan_ * control::step_displacement({s.length_m, s.turn_radius_m, 0.0});
   walking_ = true;
+  legs_->sync(*model_);
+  if (stabiliser_) stabiliser_->reset();
 }
 
 void MujocoRobot::walk_tick() {
@@ -149,7 +165,18 @@ void MujocoRobot::walk_tick() {
       ref_.X_WF_left = place(r.X_WF_left);
       const Pose heading = place(Pose(Eigen::AngleAxisd(r.pelvis_yaw_rad, Vec3::UnitZ())));
       ref_.pelvis_yaw_rad = std::atan2(heading.linear()(1, 0), heading.linear()(0, 0));
-      if (!fallen_ && control::leg_angles_for(d_, ref_, q_right_, q_left_)) {
+      control::WalkingReference commanded = ref_;
+      zmp_desired_ = ref_.p_W_zmp_ref;
+      if (stabiliser_) {
+        const control::BalanceOutput& out = stabiliser_->update(balance_input(), dt);
+        commanded.X_WF_right = control::BalanceStabiliser::adjusted(ref_.X_WF_right, out.foot_tilt_rad[0], out.foot_dz_m[0]);
+        commanded.X_WF_left = control::BalanceStabiliser::adjusted(ref_.X_WF_left, out.foot_tilt_rad[1], out.foot_dz_m[1]);
+        zmp_desired_ = out.zmp_desired;
+      }
+      if (!fallen_ && legs_->solve(commanded)) {
+        X_WB_cmd_ = legs_->X_WB();
+        q_right_ = legs_->q_right();
+        q_left_ = legs_->q_left();
         for (std::size_t i = 0; i < 6; ++i) {
           auto& a = *right_axes_[i];
           auto& b = *left_axes_[i];
@@ -170,6 +197,26 @@ void MujocoRobot::walk_tick() {
   }
   const auto w = m.sensor_values(gyro_);
   odometry_.update(qr, ql, walking_ ? ref_.phase : control::SupportPhase::kDouble, Vec3(w[0], w[1], w[2]), dt);
+}
+
+control::BalanceInput MujocoRobot::balance_input() const {
+  const auto& m = *model_;
+  control::BalanceInput in;
+  in.zmp_ref = ref_.p_W_zmp_ref;
+  in.phase = ref_.phase;
+  const Pose& X_WB = odometry_.X_WB();
+  in.pelvis_error_m = (X_WB.translation() - X_WB_cmd_.translation()).head<2>();
+  for (int k = 0; k < 2; ++k) {
+    const auto f = m.sensor_values(force_[k]);
+    const auto t = m.sensor_values(torque_[k]);
+    control::SoleMeasurement& s = in.soles[static_cast<std::size_t>(k)];
+    s.fz_n = -f[2];  // what the foot exerts on the leg
+    if (s.fz_n > 1.0) s.cop_F = Vec2(t[1] / s.fz_n, -t[0] / s.fz_n);
+    control::Vec6d q;
+    for (int i = 0; i < 6; ++i) q[i] = m.qpos(k == 0 ? leg_right_[static_cast<std::size_t>(i)] : leg_left_[static_cast<std::size_t>(i)]);
+    s.X_WF = X_WB * control::forward_kinematics(k == 0 ? d_.right_leg : d_.left_leg, q);
+  }
+  return in;
 }
 
 void MujocoRobot::step(double dt) {

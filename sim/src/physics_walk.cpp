@@ -6,6 +6,7 @@
 #include <memory>
 #include <stdexcept>
 
+#include "vgrasp/control/kinematics.hpp"
 #include "vgrasp/control/leg_ik.hpp"
 #include "vgrasp/control/leg_odometry.hpp"
 #include "vgrasp/sim/mjcf.hpp"
@@ -28,6 +29,113 @@ double support_margin(const std::vector<Pose>& X_WF_soles, double length_m, doub
   return cv::pointPolygonTest(hull, cv::Point2f(static_cast<float>(p_W.x()), static_cast<float>(p_W.y())), true);
 }
 
+LegPostures::LegPostures(const control::RobotDescription& robot, const std::string& mjcf, bool whole_body_com)
+    : robot_(robot), whole_body_com_(whole_body_com), planner_(std::make_unique<MujocoModel>(mjcf)) {
+  root_ = planner_->joint("root");
+  pelvis_ = planner_->body("pelvis");
+  const mjModel* m = planner_->model();
+  own_qpos_.assign(static_cast<std::size_t>(m->nq), false);
+  for (int i = 0; i < 7; ++i) own_qpos_[static_cast<std::size_t>(m->jnt_qposadr[root_] + i)] = true;
+  for (const auto& j : robot.right_leg.joints) right_.push_back(planner_->joint(j.name));
+  for (const auto& j : robot.left_leg.joints) left_.push_back(planner_->joint(j.name));
+  for (const int j : right_) own_qpos_[static_cast<std::size_t>(m->jnt_qposadr[j])] = true;
+  for (const int j : left_) own_qpos_[static_cast<std::size_t>(m->jnt_qposadr[j])] = true;
+  // Other free bodies (the box) are not the robot's: left where the model put them.
+  for (int j = 0; j < m->njnt; ++j)
+    if (j != root_ && m->jnt_type[j] == mjJNT_FREE)
+      for (int i = 0; i < 7; ++i) own_qpos_[static_cast<std::size_t>(m->jnt_qposadr[j] + i)] = true;
+  q_right_ = Eigen::VectorXd(6);
+  q_right_ << 0, 0, -0.3, 0.6, -0.3, 0;
+  q_left_ = q_right_;
+}
+
+LegPostures::~LegPostures() = default;
+
+const double* LegPostures::qpos() const { return planner_->data()->qpos; }
+
+void LegPostures::sync(const MujocoModel& model) {
+  if (model.model()->nq != planner_->model()->nq) throw std::invalid_argument("LegPostures::sync: another model");
+  for (int i = 0; i < planner_->model()->nq; ++i)
+    if (!own_qpos_[static_cast<std::size_t>(i)]) planner_->data()->qpos[i] = model.data()->qpos[i];
+  for (int i = 0; i < 6; ++i) {
+    q_right_[i] = model.qpos(right_[static_cast<std::size_t>(i)]);
+    q_left_[i] = model.qpos(left_[static_cast<std::size_t>(i)]);
+  }
+  if (whole_body_com_) {
+    // Where the whole body's CoM is against the pelvis now: the first guess of the next solve.
+    const Pose X_WB = model.body_pose(pelvis_);
+    const double* c = model.data()->subtree_com + 3 * pelvis_;
+    offset_B_ = X_WB.linear().transpose() * (Vec3(c[0], c[1], c[2]) - X_WB.translation()) - robot_.p_BCoM;
+  }
+}
+
+bool LegPostures::solve(const control::WalkingReference& w) {
+  Pose X_WB = control::pelvis_pose_for(robot_, w);
+  X_WB.translation() -= X_WB.linear() * offset_B_;
+  Eigen::VectorXd qr = q_right_, ql = q_left_;
+  // The whole body's CoM moves with the pelvis nearly one to one: a few fixed-point
+  // iterations put it at the reference to a fraction of a millimetre.
+  const int iterations = whole_body_com_ ? 4 : 1;
+  for (int it = 0; it < iterations; ++it) {
+    const Pose X_BW = X_WB.inverse();
+    const auto rr = control::solve_leg_ik(robot_.right_leg, X_BW * w.X_WF_right, qr);
+    const auto ll = control::solve_leg_ik(robot_.left_leg, X_BW * w.X_WF_left, ql);
+    if (rr.status != control::IkStatus::kSolved || ll.status != control::IkStatus::kSolved) return false;
+    qr = rr.q.head(6);
+    ql = ll.q.head(6);
+    planner_->set_free_pose(root_, X_WB);
+    for (int i = 0; i < 6; ++i) {
+      planner_->set_qpos(right_[static_cast<std::size_t>(i)], qr[i]);
+      planner_->set_qpos(left_[static_cast<std::size_t>(i)], ql[i]);
+    }
+    if (!whole_body_com_) break;
+    mj_kinematics(planner_->model(), planner_->data());
+    mj_comPos(planner_->model(), planner_->data());
+    const double* c = planner_->data()->subtree_com + 3 * pelvis_;
+    X_WB.translation() += w.p_W_com - Vec3(c[0], c[1], c[2]);
+  }
+  if (whole_body_com_) offset_B_ = X_WB.linear().transpose() * (w.p_W_com - X_WB.translation()) - robot_.p_BCoM;
+  X_WB_ = X_WB;
+  q_right_ = qr;
+  q_left_ = ql;
+  return true;
+}
+
+std::vector<Vec2> multibody_zmp(MujocoModel& model, int root_body, const std::vector<std::vector<double>>& qpos, double dt) {
+  const mjModel* m = model.model();
+  mjData* d = model.data();
+  const std::size_t n = qpos.size();
+  std::vector<Vec2> out(n, Vec2::Zero());
+  if (n < 3) return out;
+  double mass = 0;
+  for (int b = 0; b < m->nbody; ++b)
+    if (b == root_body || m->body_rootid[b] == root_body) mass += m->body_mass[b];
+  std::vector<Vec3> c(n), L(n);
+  std::vector<double> qvel(static_cast<std::size_t>(m->nv));
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t a = k == 0 ? 0 : k - 1, b = k + 1 == n ? k : k + 1;
+    mj_differentiatePos(m, qvel.data(), dt * static_cast<double>(b - a), qpos[a].data(), qpos[b].data());
+    std::copy(qpos[k].begin(), qpos[k].end(), d->qpos);
+    std::copy(qvel.begin(), qvel.end(), d->qvel);
+    mj_kinematics(m, d);
+    mj_comPos(m, d);
+    mj_comVel(m, d);
+    mj_subtreeVel(m, d);
+    c[k] = Vec3(d->subtree_com[3 * root_body], d->subtree_com[3 * root_body + 1], d->subtree_com[3 * root_body + 2]);
+    L[k] = Vec3(d->subtree_angmom[3 * root_body], d->subtree_angmom[3 * root_body + 1], d->subtree_angmom[3 * root_body + 2]);
+  }
+  const double g = -m->opt.gravity[2];
+  for (std::size_t k = 1; k + 1 < n; ++k) {
+    const Vec3 c_dd = (c[k + 1] - 2.0 * c[k] + c[k - 1]) / (dt * dt);
+    const Vec3 L_d = (L[k + 1] - L[k - 1]) / (2.0 * dt);
+    const Vec3 F = mass * (c_dd + Vec3(0, 0, g));  // the ground's force on the robot
+    out[k] = Vec2(c[k].x() - (L_d.y() + c[k].z() * F.x()) / F.z(), c[k].y() + (L_d.x() - c[k].z() * F.y()) / F.z());
+  }
+  out[0] = out[1];
+  out[n - 1] = out[n - 2];
+  return out;
+}
+
 void hold_standing(MujocoModel& m, JointServo& servo, const control::RobotDescription& robot, const Pose& X_WB) {
   m.set_free_pose(m.joint("root"), X_WB * Pose(Eigen::Translation3d(0, 0, 0.002)));
   for (const control::DhChain* leg : {&robot.right_leg, &robot.left_leg}) {
@@ -47,7 +155,7 @@ void hold_standing(MujocoModel& m, JointServo& servo, const control::RobotDescri
   m.forward();
 }
 
-PhysicsWalkResult walk_open_loop(const control::RobotDescription& robot, const PhysicsWalkOptions& o) {
+PhysicsWalkResult walk_under_physics(const control::RobotDescription& robot, const PhysicsWalkOptions& o) {
   const auto wall0 = std::chrono::steady_clock::now();
   PhysicsWalkResult r;
   MjcfWorld world;
@@ -58,7 +166,15 @@ PhysicsWalkResult walk_open_loop(const control::RobotDescription& robot, const P
   else gen = std::make_unique<control::PreviewWalkingGenerator>();
   const control::PathMap path =
       std::isfinite(o.turn_radius_m) ? control::PathMap::arc(o.turn_radius_m) : control::PathMap();
-  gen->reset(control::make_footstep_plan(o.walking, o.swings, path));
+  control::WalkingParams walking = o.walking;
+  if (o.whole_body_com) {
+    // z_c is the whole body's CoM height standing with the pelvis where the kinematic robot
+    // has it (as MujocoRobot walks).
+    JointServo standing = JointServo::for_model(m, o.servo_settle_s);
+    hold_standing(m, standing, robot, Pose(Eigen::Translation3d(0.0, 0.0, robot.com_height_m - robot.p_BCoM.z())));
+    walking.com_height_m = m.data()->subtree_com[3 * m.body("pelvis") + 2] - 0.002;
+  }
+  gen->reset(control::make_footstep_plan(walking, o.swings, path));
   r.duration_s = gen->duration_s();
 
   control::WalkingReference ref;
@@ -66,36 +182,19 @@ PhysicsWalkResult walk_open_loop(const control::RobotDescription& robot, const P
     r.reason = "empty plan";
     return r;
   }
-  Eigen::VectorXd q_right = Eigen::VectorXd::Zero(6), q_left = Eigen::VectorXd::Zero(6);
-  q_right << 0, 0, -0.3, 0.6, -0.3, 0;
-  q_left = q_right;
-  // The pelvis and legs for a reference: the LIPM's CoM at the pelvis point (the
-  // description's p_BCoM), or with whole_body_com the pelvis moved until the whole body's
-  // centre of mass (the planner's own mass model: the same description) is at the reference.
-  MujocoModel planner(make_mjcf(robot, world));
-  const int planner_root = planner.joint("root"), planner_pelvis = planner.body("pelvis");
+  LegPostures legs(robot, make_mjcf(robot, world), o.whole_body_com);
+  if (o.whole_body_com) legs.sync(m);  // standing: where the CoM is against the pelvis
+  MujocoModel& planner = legs.model();
+  const int planner_pelvis = legs.root_body();
   Pose X_WB_cmd = Pose::Identity();
+  Eigen::VectorXd q_right, q_left;
+  std::vector<std::vector<double>> planned_qpos;  // the commanded motion, one per tick
   auto posture_for = [&](const control::WalkingReference& w) {
-    X_WB_cmd = control::pelvis_pose_for(robot, w);
-    const int iterations = o.whole_body_com ? 4 : 1;
-    for (int it = 0; it < iterations; ++it) {
-      const Pose X_BW = X_WB_cmd.inverse();
-      const auto rr = control::solve_leg_ik(robot.right_leg, X_BW * w.X_WF_right, q_right);
-      const auto ll = control::solve_leg_ik(robot.left_leg, X_BW * w.X_WF_left, q_left);
-      if (rr.status != control::IkStatus::kSolved || ll.status != control::IkStatus::kSolved) return false;
-      q_right = rr.q.head(6);
-      q_left = ll.q.head(6);
-      if (!o.whole_body_com) break;
-      planner.set_free_pose(planner_root, X_WB_cmd);
-      for (int i = 0; i < 6; ++i) {
-        planner.set_qpos(planner.joint(robot.right_leg.joints[i].name), q_right[i]);
-        planner.set_qpos(planner.joint(robot.left_leg.joints[i].name), q_left[i]);
-      }
-      mj_kinematics(planner.model(), planner.data());
-      mj_comPos(planner.model(), planner.data());
-      const double* c = planner.data()->subtree_com + 3 * planner_pelvis;
-      X_WB_cmd.translation() += w.p_W_com - Vec3(c[0], c[1], c[2]);
-    }
+    if (!legs.solve(w)) return false;
+    X_WB_cmd = legs.X_WB();
+    q_right = legs.q_right();
+    q_left = legs.q_left();
+    planned_qpos.emplace_back(legs.qpos(), legs.qpos() + planner.model()->nq);
     return true;
   };
   if (!posture_for(ref)) {
@@ -135,6 +234,10 @@ PhysicsWalkResult walk_open_loop(const control::RobotDescription& robot, const P
   double sum2 = 0, sensor2 = 0;
   Vec2 mean = Vec2::Zero();
   long n = 0, n_sensor = 0;
+  std::optional<control::BalanceStabiliser> stabiliser;
+  if (o.balance)
+    stabiliser.emplace(walking.com_height_m, walking.gravity_m_s2, robot.foot_length_m, robot.foot_width_m, *o.balance);
+  Vec2 desired_zmp = ref.p_W_zmp_ref;
   const int floor_geom = mj_name2id(m.model(), mjOBJ_GEOM, "floor");
   const int sole_geom[2] = {mj_name2id(m.model(), mjOBJ_GEOM, "r_sole"), mj_name2id(m.model(), mjOBJ_GEOM, "l_sole")};
   const int sole_site[2] = {m.site("r_sole"), m.site("l_sole")};
@@ -198,6 +301,7 @@ PhysicsWalkResult walk_open_loop(const control::RobotDescription& robot, const P
       sample.t_s = ref.t_s;
       sample.phase = ref.phase;
       sample.zmp_ref = ref.p_W_zmp_ref;
+      sample.zmp_desired = desired_zmp;
       sample.com_ref = ref.p_W_com;
       const double* c = m.data()->subtree_com + 3 * pelvis;
       sample.com_true = Vec3(c[0], c[1], c[2]);
@@ -224,12 +328,53 @@ PhysicsWalkResult walk_open_loop(const control::RobotDescription& robot, const P
       ++n;
     }
     if (!gen->next(ref)) break;
-    if (!posture_for(ref)) {
+    control::WalkingReference commanded = ref;
+    if (stabiliser) {
+      control::BalanceInput in;
+      in.zmp_ref = ref.p_W_zmp_ref;
+      in.phase = ref.phase;
+      in.pelvis_error_m = (odometry.X_WB().translation() - X_WB_cmd.translation()).head<2>();
+      for (int k = 0; k < 2; ++k) {
+        const auto f = m.sensor_values(k == 0 ? f_right : f_left);
+        const auto t = m.sensor_values(m.sensor(k == 0 ? "r_ankle_torque" : "l_ankle_torque"));
+        control::SoleMeasurement& sm = in.soles[static_cast<std::size_t>(k)];
+        sm.fz_n = -f[2];
+        if (sm.fz_n > 1.0) sm.cop_F = Vec2(t[1] / sm.fz_n, -t[0] / sm.fz_n);
+        sm.X_WF = odometry.X_WB() * control::forward_kinematics(k == 0 ? robot.right_leg : robot.left_leg,
+                                                                encoders(k == 0 ? robot.right_leg : robot.left_leg));
+      }
+      const control::BalanceOutput& out = stabiliser->update(in, o.walking.dt_s);
+      commanded.X_WF_right = control::BalanceStabiliser::adjusted(ref.X_WF_right, out.foot_tilt_rad[0], out.foot_dz_m[0]);
+      commanded.X_WF_left = control::BalanceStabiliser::adjusted(ref.X_WF_left, out.foot_tilt_rad[1], out.foot_dz_m[1]);
+      desired_zmp = out.zmp_desired;
+    } else {
+      desired_zmp = ref.p_W_zmp_ref;
+    }
+    if (!posture_for(commanded)) {
       r.reason = "leg IK failed at t = " + std::to_string(ref.t_s);
       break;
     }
     X_WB_last_ref = X_WB_cmd;
     set_targets(q_right, q_left, o.walking.dt_s);
+  }
+  {
+    const std::vector<Vec2> zmp = multibody_zmp(planner, planner_pelvis, planned_qpos, o.walking.dt_s);
+    double sum = 0;
+    const std::size_t n_planned = std::min(zmp.size(), r.trace.size());
+    for (std::size_t k = 0; k < n_planned; ++k) {
+      r.trace[k].zmp_planned = zmp[k];
+      sum += (zmp[k] - r.trace[k].zmp_ref).squaredNorm();
+    }
+    r.planned_vs_reference_rms_m = n_planned ? std::sqrt(sum / static_cast<double>(n_planned)) : 0.0;
+  }
+  {
+    long inside = 0, counted = 0;
+    for (const auto& x : r.trace)
+      if (x.fz_right_n + x.fz_left_n > 100.0 && std::isfinite(x.support_margin_m)) {
+        ++counted;
+        inside += x.support_margin_m >= 0.015;
+      }
+    r.margin_15mm_share = counted ? static_cast<double>(inside) / static_cast<double>(counted) : 0.0;
   }
   r.simulated_s = m.time();
   r.zmp_rms_m = n ? std::sqrt(sum2 / static_cast<double>(n)) : 0.0;

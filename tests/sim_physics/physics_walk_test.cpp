@@ -33,7 +33,7 @@ TEST(PhysicsWalk, SixSwingsStraightAndOnANinetyDegreeArcWithoutAFall) {
     o.walking.double_support_s = c.double_support_s;
     o.turn_radius_m = c.turn_radius_m;
     o.swings = 6;
-    const PhysicsWalkResult r = walk_open_loop(robot, o);
+    const PhysicsWalkResult r = walk_under_physics(robot, o);
     std::printf("%s: %s, ZMP vs reference %.1f mm rms, sensors vs contacts %.1f mm rms, end %.1f mm and %.2f deg "
                 "from the plan (heading %.1f deg); leg odometry off the truth by %.1f mm and %.2f deg\n",
                 c.name, r.fell ? "FELL" : "on its feet", r.zmp_rms_m * 1e3, r.sensor_vs_contacts_rms_m * 1e3,
@@ -67,7 +67,7 @@ TEST(PhysicsWalk, PushedAtThePelvisWhileWalkingItStaysOnItsFeet) {
     o.swings = 6;
     o.push_n = push;
     o.push_at_s = 4.2;
-    const PhysicsWalkResult r = walk_open_loop(robot, o);
+    const PhysicsWalkResult r = walk_under_physics(robot, o);
     std::printf("walking, pushed %+.0f %+.0f N: %s, largest tilt %.2f deg, end %.1f mm from the plan\n", push.x(), push.y(),
                 r.fell ? "FELL" : "on its feet", r.max_tilt_rad * 57.3, r.final_position_error_m * 1e3);
     EXPECT_FALSE(r.fell) << r.reason;

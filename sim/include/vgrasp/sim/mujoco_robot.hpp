@@ -9,7 +9,11 @@
 //  * Walking: each commanded step is the walking generator's plan of two swings from
 //    standing to standing (the sequential gait of the thesis, as the kinematic model walks),
 //    along the step's arc, backwards for a negative length, chained in the frame the previous
-//    plan ended in; the legs follow it through the leg IK at the generator's tick.
+//    plan ended in; the legs follow it through the leg IK at the generator's tick, the
+//    pelvis placed so that the whole body's CoM is on the reference (LegPostures), the
+//    soles' commanded roll, pitch and height adjusted by the balance stabiliser
+//    (control::BalanceStabiliser: DCM feedback, ZMP distribution, foot damping and force
+//    difference control) from the ankle sensors and the leg odometry.
 //    Sideways steps (StepCommand::lateral_m) are not walked yet: only their arc part is.
 //  * read(): the robot as it knows itself. X_WB is its leg odometry (control::LegOdometry:
 //    encoders, the gait's phase, the IMU's gyro), never the physics' truth, which true_X_WB()
@@ -17,12 +21,15 @@
 //    and the ZMP from the ankle force/torque sensors, placed in W by the odometry.
 #include <deque>
 #include <memory>
+#include <optional>
 #include <vector>
 
+#include "vgrasp/control/balance.hpp"
 #include "vgrasp/control/leg_odometry.hpp"
 #include "vgrasp/control/robot_model.hpp"
 #include "vgrasp/sim/mjcf.hpp"
 #include "vgrasp/sim/mujoco_model.hpp"
+#include "vgrasp/sim/physics_walk.hpp"
 
 namespace vgrasp::sim {
 
@@ -30,6 +37,12 @@ struct MujocoRobotOptions {
   control::WalkingParams walking;   ///< per step; its step_length_m is each command's
   double step_pause_s = 0.2;        ///< standing between two queued steps
   double servo_settle_s = 0.05;
+  /// The balance stabiliser while walking (control::BalanceStabiliser on the ankle sensors,
+  /// the encoders and the leg odometry); std::nullopt: the gait open loop.
+  std::optional<control::BalanceOptions> balance = control::BalanceOptions{};
+  /// The whole body's CoM (arm and neck where they are when a step starts) on the
+  /// reference, rather than the pelvis point p_BCoM.
+  bool whole_body_com = true;
   MjcfWorld world;                  ///< the table and box, if any (the robot starts at X_WB0)
 };
 
@@ -61,6 +74,7 @@ class MujocoRobot final : public control::RobotInterface {
   void start_step(const control::StepCommand& s);
   void walk_tick();
   void read_state();
+  control::BalanceInput balance_input() const;
 
   control::RobotDescription d_;
   MujocoRobotOptions o_;
@@ -74,8 +88,12 @@ class MujocoRobot final : public control::RobotInterface {
   double pause_left_ = 0.0, tick_left_ = 0.0;
   Pose X_W_plan_ = Pose::Identity();  ///< the frame the current (or last) plan started in
   Pose X_W_plan_end_ = Pose::Identity();
+  Pose X_WB_cmd_ = Pose::Identity();  ///< the pelvis the legs were last commanded for
   control::WalkingReference ref_;
   Eigen::VectorXd q_right_, q_left_;
+  std::unique_ptr<LegPostures> legs_;
+  std::optional<control::BalanceStabiliser> stabiliser_;
+  Vec2 zmp_desired_ = Vec2::Zero();
   int root_ = -1, pelvis_ = -1, gyro_ = -1, force_[2] = {-1, -1}, torque_[2] = {-1, -1}, sole_[2] = {-1, -1};
   std::vector<int> neck_, arm_, leg_right_, leg_left_;
   int finger_ = -1, finger_b_ = -1, camera_site_ = -1, gripper_site_ = -1, box_ = -1;
