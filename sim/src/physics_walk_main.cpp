@@ -1,7 +1,10 @@
 // physics_walk: the walking generator's gait under MuJoCo physics, open loop (no balance
 // stabiliser yet): does the robot of the description fall, and how far is the measured ZMP
 // from the reference? See sim/include/vgrasp/sim/physics_walk.hpp.
+#include <cmath>
 #include <fstream>
+#include <limits>
+#include <random>
 #include <iostream>
 #include <vector>
 
@@ -12,6 +15,67 @@
 #include "vgrasp/sim/physics_walk.hpp"
 
 using namespace vgrasp;
+
+namespace {
+
+// Random plans until `swings` swings: falls, the pooled ZMP error and support margin.
+int run_mixed(const control::RobotDescription& robot, const sim::PhysicsWalkOptions& base, int swings, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  struct Gait {
+    double period_s, double_support_s;
+  };
+  const Gait gaits[] = {{1.0, 0.2}, {0.7, 0.15}, {0.5, 0.1}};
+  int walked = 0, plans = 0, falls = 0, failed = 0;
+  double sum2 = 0, margin_ticks = 0, ticks = 0, sim_s = 0, wall_s = 0, worst = 0;
+  std::string worst_args;
+  while (walked < swings) {
+    sim::PhysicsWalkOptions o = base;
+    o.swings = 2 + static_cast<int>(U(rng) * 7);
+    o.walking.step_length_m = 0.05 + 0.20 * U(rng);
+    const Gait& g = gaits[static_cast<int>(U(rng) * 3) % 3];
+    o.walking.step_period_s = g.period_s;
+    o.walking.double_support_s = g.double_support_s;
+    const double kind = U(rng);
+    const double radius = (0.5 + 1.5 * U(rng)) * (U(rng) < 0.5 ? -1.0 : 1.0);
+    o.turn_radius_m = kind < 1.0 / 3 ? std::numeric_limits<double>::infinity() : radius;
+    const std::string args = fmt::format("--swings {} --step-length {:.3f} --period {} --double-support {}{}", o.swings,
+                                         o.walking.step_length_m, g.period_s, g.double_support_s,
+                                         std::isfinite(o.turn_radius_m) ? fmt::format(" --turn-radius {:.3f}", o.turn_radius_m) : "");
+    const auto r = sim::walk_under_physics(robot, o);
+    ++plans;
+    walked += o.swings;
+    sim_s += r.simulated_s;
+    wall_s += r.wall_s;
+    if (r.fell) {
+      ++falls;
+      std::cout << "physics_walk: FELL (" << r.reason << "): build/sim/physics_walk " << args << "\n";
+    } else if (!r.reason.empty()) {
+      ++failed;
+      std::cout << "physics_walk: " << r.reason << ": build/sim/physics_walk " << args << "\n";
+    }
+    long n_feet = 0;
+    for (const auto& x : r.trace)
+      if (x.fz_right_n + x.fz_left_n > 100.0) ++n_feet;
+    sum2 += r.zmp_rms_m * r.zmp_rms_m * static_cast<double>(n_feet);
+    margin_ticks += r.margin_15mm_share * static_cast<double>(n_feet);
+    ticks += static_cast<double>(n_feet);
+    if (r.zmp_rms_m > worst) {
+      worst = r.zmp_rms_m;
+      worst_args = args;
+    }
+  }
+  std::cout << fmt::format(
+      "physics_walk: {} swings in {} random plans (seed {}), {}: {} falls, {} plans the leg IK could not follow; ZMP "
+      "measured vs reference {:.1f} mm rms over all ticks on the feet (worst plan {:.1f} mm: build/sim/physics_walk {}); "
+      "contact ZMP >= 15 mm inside the support polygon in {:.2f} % of them; {:.0f} s simulated in {:.0f} s wall\n",
+      walked, plans, seed, base.balance ? "with the stabiliser" : "open loop", falls, failed,
+      ticks > 0 ? 1e3 * std::sqrt(sum2 / ticks) : 0.0, worst * 1e3, worst_args, ticks > 0 ? 100.0 * margin_ticks / ticks : 0.0,
+      sim_s, wall_s);
+  return falls > 0 ? 3 : 0;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"physics_walk: the walking generator's gait under MuJoCo, open loop"};
@@ -27,28 +91,37 @@ int main(int argc, char** argv) {
   app.add_option("--turn-radius", o.turn_radius_m, "r_c (m; default straight)");
   app.add_flag("!--odometry-from-forces", o.odometry_from_phase,
                "the leg odometry's support foot from the soles' forces (default: from the gait's phase)");
-  app.add_flag("--whole-body-com", o.whole_body_com, "the whole body's CoM follows the reference, not the pelvis point");
+  bool pelvis_com = false, open_loop = false;
+  app.add_flag("--pelvis-com", pelvis_com, "the pelvis point p_BCoM follows the CoM reference (default: the whole body's CoM, as the robot walks)");
   std::vector<double> push;
   app.add_option("--push", push, "a push on the pelvis: FX FY (N, world) for 0.1 s at --push-at")->expected(2);
   app.add_option("--push-at", o.push_at_s, "when to push (s)")->capture_default_str();
   app.add_option("--servo-settle", o.servo_settle_s, "the joint servo's settling time (s)")->capture_default_str();
-  bool balance = false;
   control::BalanceOptions bo;
-  app.add_flag("--balance", balance, "run the balance stabiliser (DCM feedback, ZMP distribution, foot damping)");
+  app.add_flag("--open-loop", open_loop, "without the balance stabiliser (default: with it, as the robot walks)");
   app.add_option("--dcm-gain", bo.dcm_gain_per_s, "its DCM gain k (1/s)")->capture_default_str();
   app.add_option("--foot-damping", bo.damping_n_m_s, "its foot damping D (N m s/rad; 0: off)")->capture_default_str();
   app.add_option("--foot-recovery", bo.recovery_time_s, "its foot recovery time (s)")->capture_default_str();
   app.add_option("--force-gain", bo.force_gain_m_per_n_s, "its foot force difference gain K (m/(N s); 0: off)")->capture_default_str();
+  int mixed = 0;
+  std::uint64_t seed = 1;
+  app.add_option("--mixed-swings", mixed,
+                 "walk random plans (2-8 swings of 0.05-0.25 m, straight or arcs of 0.5-2 m either way, three gait "
+                 "speeds, each from standing to standing) until this many swings, and count the falls")
+      ->check(CLI::Range(0, 1000000));
+  app.add_option("--seed", seed, "of --mixed-swings")->capture_default_str();
   std::string csv;
   app.add_option("--csv", csv, "write one line per control tick (references, measured ZMP, CoM, forces, margin) to FILE");
   CLI11_PARSE(app, argc, argv);
   if (push.size() == 2) o.push_n = Vec3(push[0], push[1], 0.0);
-  if (balance) o.balance = bo;
+  o.whole_body_com = !pelvis_com;
+  if (!open_loop) o.balance = bo;
   try {
     const control::RobotDescription robot =
         description_file.empty() ? control::suralp_description() : io::load_robot_description(description_file);
     o.walking.com_height_m = robot.com_height_m;
     o.walking.gravity_m_s2 = robot.gravity_m_s2;
+    if (mixed > 0) return run_mixed(robot, o, mixed, seed);
     const auto r = sim::walk_under_physics(robot, o);
     std::cout << fmt::format(
         "physics_walk: {} generator, {} swings of {:.2f} m, T = {:.2f} s, tau = {:.2f} s, A = {:.2f} m: {}; "

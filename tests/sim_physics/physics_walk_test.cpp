@@ -1,10 +1,14 @@
-// The walking generator's gait under physics, open loop (no balance stabiliser yet): six
-// swings straight and on a 90-degree arc, with the thesis's parameters and with the control
-// client's faster ones, end on their feet, where the plan ends (within 3 cm and 2 degrees),
-// and the ZMP the ankle sensors give agrees with the centre of pressure of the contact
-// forces themselves (within 5 mm rms): the sensor model the stabiliser will close its loop on;
-// the robot's leg odometry stays within 3 mm and 0.1 deg per swing of the truth.
-// Pushed at the pelvis in single support (100 N for 0.1 s, four directions) it walks on.
+// The walking generator's gait under physics as the simulated robot walks it (the whole
+// body's CoM on the reference, the balance stabiliser on): six swings straight and on a
+// 90-degree arc, with the thesis's parameters and with the control client's faster ones,
+// end on their feet, where the plan ends (within 3 cm and 2 degrees), and the ZMP the ankle
+// sensors give agrees with the centre of pressure of the contact forces themselves (within
+// 5 mm rms): the sensor model the stabiliser closes its loop on; the robot's leg odometry
+// stays within 3 mm and 0.1 deg per swing of the truth. Against the same gait open loop the
+// stabiliser keeps the contact forces' centre of pressure at least 15 mm inside the support
+// polygon in >= 98 % of the ticks and cuts the ZMP's error against the reference by at least
+// a quarter. Pushed at the pelvis in single support (100 N for 0.1 s, four directions) it
+// walks on.
 #include "vgrasp/sim/physics_walk.hpp"
 
 #include <cmath>
@@ -14,6 +18,15 @@
 
 namespace vgrasp::sim {
 namespace {
+
+/// As MujocoRobot walks.
+PhysicsWalkOptions robots_gait(const control::RobotDescription& robot) {
+  PhysicsWalkOptions o;
+  o.walking.com_height_m = robot.com_height_m;
+  o.whole_body_com = true;
+  o.balance = control::BalanceOptions{};
+  return o;
+}
 
 TEST(PhysicsWalk, SixSwingsStraightAndOnANinetyDegreeArcWithoutAFall) {
   const auto robot = control::suralp_description();
@@ -27,8 +40,7 @@ TEST(PhysicsWalk, SixSwingsStraightAndOnANinetyDegreeArcWithoutAFall) {
   for (const Case& c : {Case{"thesis, straight", 1.0, 0.2, INFINITY}, Case{"thesis, 90 deg arc", 1.0, 0.2, r90},
                         Case{"control client, straight", 0.5, 0.1, INFINITY}, Case{"control client, 90 deg arc", 0.5, 0.1, r90}}) {
     SCOPED_TRACE(c.name);
-    PhysicsWalkOptions o;
-    o.walking.com_height_m = robot.com_height_m;
+    PhysicsWalkOptions o = robots_gait(robot);
     o.walking.step_period_s = c.period_s;
     o.walking.double_support_s = c.double_support_s;
     o.turn_radius_m = c.turn_radius_m;
@@ -57,13 +69,42 @@ TEST(PhysicsWalk, SixSwingsStraightAndOnANinetyDegreeArcWithoutAFall) {
   }
 }
 
+TEST(PhysicsWalk, TheStabiliserKeepsTheZmpInsideTheSolesAndCutsItsErrorAgainstOpenLoop) {
+  const auto robot = control::suralp_description();
+  const double r90 = -control::arc_path_length(6, 0.10) / (M_PI / 2);
+  struct Case {
+    const char* name;
+    double period_s, double_support_s, turn_radius_m;
+  };
+  for (const Case& c : {Case{"thesis, straight", 1.0, 0.2, INFINITY}, Case{"thesis, 90 deg arc", 1.0, 0.2, r90},
+                        Case{"control client, straight", 0.5, 0.1, INFINITY}, Case{"control client, 90 deg arc", 0.5, 0.1, r90}}) {
+    SCOPED_TRACE(c.name);
+    PhysicsWalkOptions o = robots_gait(robot);
+    o.walking.step_period_s = c.period_s;
+    o.walking.double_support_s = c.double_support_s;
+    o.turn_radius_m = c.turn_radius_m;
+    const PhysicsWalkResult closed = walk_under_physics(robot, o);
+    o.balance.reset();
+    const PhysicsWalkResult open = walk_under_physics(robot, o);
+    std::printf("%s: ZMP vs reference %.1f mm rms open loop, %.1f mm with the stabiliser; contact ZMP >= 15 mm inside "
+                "the support polygon in %.1f %% / %.1f %% of the ticks\n",
+                c.name, open.zmp_rms_m * 1e3, closed.zmp_rms_m * 1e3, 100 * open.margin_15mm_share,
+                100 * closed.margin_15mm_share);
+    ASSERT_FALSE(closed.fell) << closed.reason;
+    EXPECT_TRUE(closed.reason.empty()) << closed.reason;
+    EXPECT_GE(closed.margin_15mm_share, 0.98);
+    EXPECT_LT(closed.zmp_rms_m, 0.75 * open.zmp_rms_m);
+    EXPECT_LT(closed.zmp_rms_m, 0.040);
+    EXPECT_NEAR(static_cast<double>(closed.trace.size()), closed.duration_s / o.walking.dt_s, 2.0) << "one sample per tick";
+  }
+}
+
 TEST(PhysicsWalk, PushedAtThePelvisWhileWalkingItStaysOnItsFeet) {
   const auto robot = control::suralp_description();
   // 100 N for 0.1 s in single support (the thesis's gait at t = 4.2 s, on the right foot),
   // forward, backward and to either side.
   for (const Vec3& push : {Vec3(100, 0, 0), Vec3(-100, 0, 0), Vec3(0, 100, 0), Vec3(0, -100, 0)}) {
-    PhysicsWalkOptions o;
-    o.walking.com_height_m = robot.com_height_m;
+    PhysicsWalkOptions o = robots_gait(robot);
     o.swings = 6;
     o.push_n = push;
     o.push_at_s = 4.2;
