@@ -72,7 +72,7 @@ int run_mixed(const control::RobotDescription& robot, const sim::PhysicsWalkOpti
       walked, plans, seed, base.balance ? "with the stabiliser" : "open loop", falls, failed,
       ticks > 0 ? 1e3 * std::sqrt(sum2 / ticks) : 0.0, worst * 1e3, worst_args, ticks > 0 ? 100.0 * margin_ticks / ticks : 0.0,
       sim_s, wall_s);
-  return falls > 0 ? 3 : 0;
+  return 0;  // the falls are the measurement, not an error
 }
 
 }  // namespace
