@@ -144,7 +144,7 @@ std::optional<StepCommand> Behaviour::fine_step(const Pose& X_BF, const Vec2& p_
   return std::nullopt;
 }
 
-control::GraspDecision Behaviour::decide(const Pose& X_BO, const Vec6d& q_seed) const {
+control::GraspDecision Behaviour::decide(const Pose& X_BO, const Vec6d& q_seed, Vec6d* q_lift) const {
   control::GraspDecision d = control::decide_grasp(desc_, face_pose(X_BO), cfg_.box, q_seed, cfg_.grasp.options);
   if (!d.graspable) return d;
   // The arm must pass above the table top (the box's bottom face) wherever it is over the
@@ -192,6 +192,7 @@ control::GraspDecision Behaviour::decide(const Pose& X_BO, const Vec6d& q_seed) 
     d.reason = fmt::format("no straight lift of {:.3f} m from the grasp inside the arm's joint limits", cfg_.grasp.lift_height_m);
     return d;
   }
+  if (q_lift) *q_lift = lift.back();
   path.push_back(d.q_pregrasp);
   const std::size_t approach_samples = path.size();
   // And the move from the arm's pose now to the pre-grasp, as a position-controlled arm
@@ -253,7 +254,8 @@ void Behaviour::approach_tick(const RobotState& rs) {
   averaging_.clear();
   stop_requested_ = false;
 
-  control::GraspDecision d = decide(X_BO, rs.q_arm);
+  Vec6d q_lift = Vec6d::Zero();
+  control::GraspDecision d = decide(X_BO, rs.q_arm, &q_lift);
   const StepPlan plan = plan_step(X_BO);
   if (log_) {
     json j = base("decision");
@@ -272,10 +274,7 @@ void Behaviour::approach_tick(const RobotState& rs) {
   if (d.graspable) {
     decision_ = d;
     reach_phase_ = 0;
-    // The lift, verified by decide(), so LIFT never commands an unverified motion.
-    const auto lift = straight_line_path(d.target.X_BG, lift_pose(d), d.q_grasp);
-    lift_ok_ = !lift.empty();
-    if (lift_ok_) q_lift_ = lift.back();
+    q_lift_ = q_lift;  // verified by decide(), so LIFT never commands an unverified motion
     robot_.note_verified_grasp(d.q_grasp, std::min(desc_.gripper.max_rad, d.target.opening_m + 0.01));
     robot_.command_gripper(std::min(desc_.gripper.max_rad, d.target.opening_m + 0.01));
     robot_.command_arm(d.q_pregrasp);

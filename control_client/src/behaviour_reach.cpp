@@ -80,17 +80,13 @@ void Behaviour::reach_tick(const RobotState& rs) {
     }
     if (t_ - gripper_still_since_ < 0.2) return;
     if (rs.gripper_opening_m > cfg_.box.width_m + cfg_.grasp.grip_tol_m) return;  // still closing (timeout catches a stall)
-    if (lift_ok_) {
-      approach_path_ = straight_line_path(d.target.X_BG, lift_pose(d), rs.q_arm);
-      if (approach_path_.empty()) approach_path_ = {q_lift_};
-      q_lift_ = approach_path_.back();
-      approach_index_ = 0;
-      robot_.command_arm(approach_path_.front());
-      if (log_) log_->write(merged("command", json{{"command", "arm"}, {"q_rad", vec(q_lift_)}, {"target", "lift"}}));
-      set_state(BehaviourState::kLift, fmt::format("gripper closed at {:.4f} m; lift {:.3f} m", rs.gripper_opening_m, cfg_.grasp.lift_height_m));
-    } else {
-      set_state(BehaviourState::kDone, fmt::format("gripper closed at {:.4f} m; no IK for the lift pose, holding", rs.gripper_opening_m));
-    }
+    approach_path_ = straight_line_path(d.target.X_BG, lift_pose(d), rs.q_arm);
+    if (approach_path_.empty()) approach_path_ = {q_lift_};
+    q_lift_ = approach_path_.back();
+    approach_index_ = 0;
+    robot_.command_arm(approach_path_.front());
+    if (log_) log_->write(merged("command", json{{"command", "arm"}, {"q_rad", vec(q_lift_)}, {"target", "lift"}}));
+    set_state(BehaviourState::kLift, fmt::format("gripper closed at {:.4f} m; lift {:.3f} m", rs.gripper_opening_m, cfg_.grasp.lift_height_m));
     return;
   }
   if (state_ == BehaviourState::kLift) {

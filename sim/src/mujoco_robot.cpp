@@ -200,22 +200,12 @@ void MujocoRobot::walk_tick() {
 }
 
 control::BalanceInput MujocoRobot::balance_input() const {
-  const auto& m = *model_;
   control::BalanceInput in;
   in.zmp_ref = ref_.p_W_zmp_ref;
   in.phase = ref_.phase;
   const Pose& X_WB = odometry_.X_WB();
   in.pelvis_error_m = (X_WB.translation() - X_WB_cmd_.translation()).head<2>();
-  for (int k = 0; k < 2; ++k) {
-    const auto f = m.sensor_values(force_[k]);
-    const auto t = m.sensor_values(torque_[k]);
-    control::SoleMeasurement& s = in.soles[static_cast<std::size_t>(k)];
-    s.fz_n = -f[2];  // what the foot exerts on the leg
-    if (s.fz_n > 1.0) s.cop_F = Vec2(t[1] / s.fz_n, -t[0] / s.fz_n);
-    control::Vec6d q;
-    for (int i = 0; i < 6; ++i) q[i] = m.qpos(k == 0 ? leg_right_[static_cast<std::size_t>(i)] : leg_left_[static_cast<std::size_t>(i)]);
-    s.X_WF = X_WB * control::forward_kinematics(k == 0 ? d_.right_leg : d_.left_leg, q);
-  }
+  in.soles = soles(X_WB);
   return in;
 }
 
@@ -254,23 +244,22 @@ void MujocoRobot::read_state() {
   s.has_walking = true;
   control::WalkingSample& w = s.walking;
   const Vec2 c = s.X_WB.translation().head<2>();
-  w.p_W_com_ref = walking_ ? ref_.p_W_com : Vec3(c.x(), c.y(), d_.com_height_m);
+  w.p_W_com_ref = walking_ ? ref_.p_W_com : Vec3(c.x(), c.y(), o_.walking.com_height_m);
   w.p_W_zmp_ref = walking_ ? ref_.p_W_zmp_ref : c;
-  Vec3 cop = Vec3::Zero();
-  double fz_total = 0;
-  for (int k = 0; k < 2; ++k) {
-    const auto f = m.sensor_values(force_[k]);
-    const auto t = m.sensor_values(torque_[k]);
-    const double fz = -f[2];  // what the foot exerts on the leg
-    if (fz <= 10.0) continue;
+  const std::optional<Vec2> zmp = combined_cop(soles(s.X_WB));
+  w.has_zmp_measured = zmp.has_value();
+  if (zmp) w.p_W_zmp_measured = *zmp;
+}
+
+std::array<control::SoleMeasurement, 2> MujocoRobot::soles(const Pose& X_WB) const {
+  std::array<control::SoleMeasurement, 2> out;
+  for (std::size_t k = 0; k < 2; ++k) {
+    const std::vector<int>& joints = k == 0 ? leg_right_ : leg_left_;
     control::Vec6d q;
-    for (int i = 0; i < 6; ++i) q[i] = m.qpos(k == 0 ? leg_right_[i] : leg_left_[i]);
-    const Pose X_WF = s.X_WB * control::forward_kinematics(k == 0 ? d_.right_leg : d_.left_leg, q);
-    cop += fz * (X_WF * Vec3(t[1] / fz, -t[0] / fz, 0.0));
-    fz_total += fz;
+    for (std::size_t i = 0; i < 6; ++i) q[static_cast<Eigen::Index>(i)] = model_->qpos(joints[i]);
+    out[k] = sole_measurement(*model_, force_[k], torque_[k], X_WB * control::forward_kinematics(k == 0 ? d_.right_leg : d_.left_leg, q));
   }
-  w.has_zmp_measured = fz_total > 100.0;
-  if (w.has_zmp_measured) w.p_W_zmp_measured = (cop / fz_total).head<2>();
+  return out;
 }
 
 }  // namespace vgrasp::sim

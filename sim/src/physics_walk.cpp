@@ -16,6 +16,28 @@
 
 namespace vgrasp::sim {
 
+control::SoleMeasurement sole_measurement(const MujocoModel& model, int force_sensor, int torque_sensor, const Pose& X_WF) {
+  const auto f = model.sensor_values(force_sensor);
+  const auto t = model.sensor_values(torque_sensor);
+  control::SoleMeasurement s;
+  s.fz_n = -f[2];
+  if (s.fz_n > 1.0) s.cop_F = Vec2(t[1] / s.fz_n, -t[0] / s.fz_n);
+  s.X_WF = X_WF;
+  return s;
+}
+
+std::optional<Vec2> combined_cop(const std::array<control::SoleMeasurement, 2>& soles) {
+  Vec2 cop = Vec2::Zero();
+  double fz = 0;
+  for (const auto& s : soles)
+    if (s.fz_n > 10.0) {
+      cop += s.fz_n * (s.X_WF * Vec3(s.cop_F.x(), s.cop_F.y(), 0.0)).head<2>();
+      fz += s.fz_n;
+    }
+  if (fz <= 100.0) return std::nullopt;
+  return Vec2(cop / fz);
+}
+
 double support_margin(const std::vector<Pose>& X_WF_soles, double length_m, double width_m, const Vec2& p_W) {
   if (X_WF_soles.empty()) return -std::numeric_limits<double>::infinity();
   std::vector<cv::Point2f> corners, hull;
@@ -231,6 +253,7 @@ PhysicsWalkResult walk_under_physics(const control::RobotDescription& robot, con
   };
   odometry.reset(m.body_pose(pelvis), encoders(robot.right_leg), encoders(robot.left_leg));
   const int gyro = m.sensor("imu_gyro"), f_right = m.sensor("r_ankle_force"), f_left = m.sensor("l_ankle_force");
+  const int t_right = m.sensor("r_ankle_torque"), t_left = m.sensor("l_ankle_torque");
   double sum2 = 0, sensor2 = 0;
   Vec2 mean = Vec2::Zero();
   long n = 0, n_sensor = 0;
@@ -268,18 +291,9 @@ PhysicsWalkResult walk_under_physics(const control::RobotDescription& robot, con
       r.reason = X.translation().z() < 0.45 ? "the pelvis dropped below 0.45 m" : "the pelvis tilted beyond 30 deg";
       break;
     }
-    // The measured ZMP (both soles' sensors; what the foot exerts on the leg) against the reference.
-    Vec3 cop = Vec3::Zero();
-    double fz_total = 0;
-    for (const char* side : {"r", "l"}) {
-      const Pose X_WF = m.site_pose(m.site(std::string(side) + "_sole"));
-      const auto f = m.sensor_values(m.sensor(std::string(side) + "_ankle_force"));
-      const auto t = m.sensor_values(m.sensor(std::string(side) + "_ankle_torque"));
-      const double fz = -f[2];
-      if (fz <= 10.0) continue;
-      cop += fz * (X_WF * Vec3(t[1] / fz, -t[0] / fz, 0.0));
-      fz_total += fz;
-    }
+    // The measured ZMP (both soles' sensors at the soles' true poses) against the reference.
+    const std::optional<Vec2> zmp = combined_cop(
+        {sole_measurement(m, f_right, t_right, m.site_pose(sole_site[0])), sole_measurement(m, f_left, t_left, m.site_pose(sole_site[1]))});
     // The same from the contact forces themselves (what the sensors should agree with).
     Vec3 cop_contacts = Vec3::Zero();
     double fz_contacts = 0;
@@ -307,7 +321,7 @@ PhysicsWalkResult walk_under_physics(const control::RobotDescription& robot, con
       sample.com_true = Vec3(c[0], c[1], c[2]);
       sample.fz_right_n = -m.sensor_values(f_right)[2];
       sample.fz_left_n = -m.sensor_values(f_left)[2];
-      if (fz_total > 100.0) sample.zmp_measured = (cop / fz_total).head<2>();
+      if (zmp) sample.zmp_measured = *zmp;
       if (fz_contacts > 100.0) {
         sample.zmp_contacts = (cop_contacts / fz_contacts).head<2>();
         std::vector<Pose> soles;
@@ -316,10 +330,10 @@ PhysicsWalkResult walk_under_physics(const control::RobotDescription& robot, con
         sample.support_margin_m = support_margin(soles, robot.foot_length_m, robot.foot_width_m, sample.zmp_contacts);
       }
     }
-    if (fz_total > 100.0) {
-      const Vec2 e = (cop / fz_total).head<2>() - ref.p_W_zmp_ref;
+    if (zmp) {
+      const Vec2 e = *zmp - ref.p_W_zmp_ref;
       if (fz_contacts > 100.0) {
-        const Vec2 ec = (cop / fz_total).head<2>() - (cop_contacts / fz_contacts).head<2>();
+        const Vec2 ec = *zmp - (cop_contacts / fz_contacts).head<2>();
         sensor2 += ec.squaredNorm();
         ++n_sensor;
       }
@@ -335,13 +349,9 @@ PhysicsWalkResult walk_under_physics(const control::RobotDescription& robot, con
       in.phase = ref.phase;
       in.pelvis_error_m = (odometry.X_WB().translation() - X_WB_cmd.translation()).head<2>();
       for (int k = 0; k < 2; ++k) {
-        const auto f = m.sensor_values(k == 0 ? f_right : f_left);
-        const auto t = m.sensor_values(m.sensor(k == 0 ? "r_ankle_torque" : "l_ankle_torque"));
-        control::SoleMeasurement& sm = in.soles[static_cast<std::size_t>(k)];
-        sm.fz_n = -f[2];
-        if (sm.fz_n > 1.0) sm.cop_F = Vec2(t[1] / sm.fz_n, -t[0] / sm.fz_n);
-        sm.X_WF = odometry.X_WB() * control::forward_kinematics(k == 0 ? robot.right_leg : robot.left_leg,
-                                                                encoders(k == 0 ? robot.right_leg : robot.left_leg));
+        const control::DhChain& leg = k == 0 ? robot.right_leg : robot.left_leg;
+        in.soles[static_cast<std::size_t>(k)] = sole_measurement(m, k == 0 ? f_right : f_left, k == 0 ? t_right : t_left,
+                                                                 odometry.X_WB() * control::forward_kinematics(leg, encoders(leg)));
       }
       const control::BalanceOutput& out = stabiliser->update(in, o.walking.dt_s);
       commanded.X_WF_right = control::BalanceStabiliser::adjusted(ref.X_WF_right, out.foot_tilt_rad[0], out.foot_dz_m[0]);

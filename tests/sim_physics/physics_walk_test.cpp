@@ -19,6 +19,18 @@
 namespace vgrasp::sim {
 namespace {
 
+struct Gait {
+  const char* name;
+  double period_s, double_support_s, turn_radius_m;
+};
+// 6 swings of 0.10 m walk control::arc_path_length of path (0.5 m: the first and last
+// swings are half steps); this radius turns them through 90 degrees to the left (0.32 m).
+const double kR90 = -control::arc_path_length(6, 0.10) / (M_PI / 2);
+const Gait kGaits[] = {{"thesis, straight", 1.0, 0.2, INFINITY},
+                       {"thesis, 90 deg arc", 1.0, 0.2, kR90},
+                       {"control client, straight", 0.5, 0.1, INFINITY},
+                       {"control client, 90 deg arc", 0.5, 0.1, kR90}};
+
 /// As MujocoRobot walks.
 PhysicsWalkOptions robots_gait(const control::RobotDescription& robot) {
   PhysicsWalkOptions o;
@@ -30,15 +42,7 @@ PhysicsWalkOptions robots_gait(const control::RobotDescription& robot) {
 
 TEST(PhysicsWalk, SixSwingsStraightAndOnANinetyDegreeArcWithoutAFall) {
   const auto robot = control::suralp_description();
-  struct Case {
-    const char* name;
-    double period_s, double_support_s, turn_radius_m;
-  };
-  // 6 swings of 0.10 m walk control::arc_path_length of path (0.5 m: the first and last
-  // swings are half steps); this radius turns them through 90 degrees to the left (0.32 m).
-  const double r90 = -control::arc_path_length(6, 0.10) / (M_PI / 2);
-  for (const Case& c : {Case{"thesis, straight", 1.0, 0.2, INFINITY}, Case{"thesis, 90 deg arc", 1.0, 0.2, r90},
-                        Case{"control client, straight", 0.5, 0.1, INFINITY}, Case{"control client, 90 deg arc", 0.5, 0.1, r90}}) {
+  for (const Gait& c : kGaits) {
     SCOPED_TRACE(c.name);
     PhysicsWalkOptions o = robots_gait(robot);
     o.walking.step_period_s = c.period_s;
@@ -71,13 +75,7 @@ TEST(PhysicsWalk, SixSwingsStraightAndOnANinetyDegreeArcWithoutAFall) {
 
 TEST(PhysicsWalk, TheStabiliserKeepsTheZmpInsideTheSolesAndCutsItsErrorAgainstOpenLoop) {
   const auto robot = control::suralp_description();
-  const double r90 = -control::arc_path_length(6, 0.10) / (M_PI / 2);
-  struct Case {
-    const char* name;
-    double period_s, double_support_s, turn_radius_m;
-  };
-  for (const Case& c : {Case{"thesis, straight", 1.0, 0.2, INFINITY}, Case{"thesis, 90 deg arc", 1.0, 0.2, r90},
-                        Case{"control client, straight", 0.5, 0.1, INFINITY}, Case{"control client, 90 deg arc", 0.5, 0.1, r90}}) {
+  for (const Gait& c : kGaits) {
     SCOPED_TRACE(c.name);
     PhysicsWalkOptions o = robots_gait(robot);
     o.walking.step_period_s = c.period_s;

@@ -68,8 +68,9 @@ const BalanceOutput& BalanceStabiliser::update(const BalanceInput& in, double dt
   const double a = o_.rate_filter_s > 0 ? dt / (o_.rate_filter_s + dt) : 1.0;
   error_rate_ += a * (rate - error_rate_);
   out_.dcm_error_m = e + error_rate_ / omega_;
-  out_.zmp_desired = in.zmp_ref + clamp_norm((1.0 + o_.dcm_gain_per_s / omega_) * out_.dcm_error_m, o_.max_zmp_offset_m);
-  if (o_.dcm_gain_per_s == 0) out_.zmp_desired = in.zmp_ref;
+  out_.zmp_desired = in.zmp_ref;
+  if (o_.dcm_gain_per_s > 0)
+    out_.zmp_desired += clamp_norm((1.0 + o_.dcm_gain_per_s / omega_) * out_.dcm_error_m, o_.max_zmp_offset_m);
 
   // The measured ZMP, and which soles carry load.
   std::array<bool, 2> loaded{};

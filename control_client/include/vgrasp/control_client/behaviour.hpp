@@ -157,8 +157,10 @@ class Behaviour {
   /// the box's bottom, grasp.table_clearance_m around it): shared by the grasp and step checks.
   bool within_table_top(const Vec3& p_O) const;
   Pose face_pose(const Pose& X_BO) const;
-  /// decide_grasp plus the table: the arm clear of the table top on the whole approach.
-  control::GraspDecision decide(const Pose& X_BO, const Vec6d& q_seed) const;
+  /// decide_grasp plus the table (the arm clear of the table top on the whole approach) and
+  /// a straight lift of grasp.lift_height_m inside the arm's limits.
+  /// `q_lift`, when given and the grasp is graspable, receives the end of its verified lift.
+  control::GraspDecision decide(const Pose& X_BO, const Vec6d& q_seed, Vec6d* q_lift = nullptr) const;
   bool arm_at(const RobotState& rs, const Vec6d& q) const;
   /// Waypoints 1 cm apart on the straight line X_from -> X_to (orientation of X_to), each
   /// solved by damped least squares from the previous one so the arm stays on one IK
@@ -205,7 +207,6 @@ class Behaviour {
   std::vector<Vec6d> approach_path_;  ///< REACH phase 1 and LIFT: joint waypoints on a straight line
   std::size_t approach_index_ = 0;
   Vec6d q_lift_ = Vec6d::Zero();
-  bool lift_ok_ = false;
   bool closed_commanded_ = false;
   double gripper_prev_ = 0.0, gripper_still_since_ = 0.0;
 

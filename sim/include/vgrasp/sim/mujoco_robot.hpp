@@ -19,6 +19,7 @@
 //    encoders, the gait's phase, the IMU's gyro), never the physics' truth, which true_X_WB()
 //    gives the judge and the report. The walking sample carries the generator's references
 //    and the ZMP from the ankle force/torque sensors, placed in W by the odometry.
+#include <array>
 #include <deque>
 #include <memory>
 #include <optional>
@@ -75,6 +76,8 @@ class MujocoRobot final : public control::RobotInterface {
   void walk_tick();
   void read_state();
   control::BalanceInput balance_input() const;
+  /// Both soles' sensors, the soles placed by the encoders from the pelvis pose X_WB.
+  std::array<control::SoleMeasurement, 2> soles(const Pose& X_WB) const;
 
   control::RobotDescription d_;
   MujocoRobotOptions o_;

@@ -6,6 +6,7 @@
 // Measured: whether and when it falls (pelvis below 0.45 m or tilted beyond 30 deg), the
 // ZMP from the ankle force/torque sensors against the generator's reference, and where the
 // pelvis ends up against the plan.
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <limits>
@@ -89,6 +90,14 @@ double support_margin(const std::vector<Pose>& X_WF_soles, double length_m, doub
 
 class MujocoModel;
 struct JointServo;
+
+/// One sole's measurement from its ankle force/torque sensors (sensor ids of `model`; what
+/// the foot exerts on the leg): the normal force and the centre of pressure in the sole's
+/// frame F, the sole placed at X_WF (the truth, or where the robot believes it is).
+control::SoleMeasurement sole_measurement(const MujocoModel& model, int force_sensor, int torque_sensor, const Pose& X_WF);
+/// The soles' combined centre of pressure in W, of the soles carrying more than 10 N;
+/// std::nullopt when together they carry 100 N or less (the robot is not on its feet).
+std::optional<Vec2> combined_cop(const std::array<control::SoleMeasurement, 2>& soles);
 
 /// The legs' joint angles for walking references, through the leg IK: the pelvis placed so
 /// that the whole body's centre of mass (the description's masses, in a kinematic copy of
