@@ -77,13 +77,12 @@ MujocoRobot::MujocoRobot(control::RobotDescription description, MujocoRobotOptio
   for (const auto& j : d_.right_leg.joints) right_axes_.push_back(&servo_.axis(m, j.name));
   for (const auto& j : d_.left_leg.joints) left_axes_.push_back(&servo_.axis(m, j.name));
   hand_axis_ = &servo_.axis(m, "r_finger_a");
-  q_right_ = Eigen::VectorXd(6);
-  q_left_ = Eigen::VectorXd(6);
+  control::Vec6d q_right, q_left;
   for (int i = 0; i < 6; ++i) {
-    q_right_[i] = m.qpos(leg_right_[i]);
-    q_left_[i] = m.qpos(leg_left_[i]);
+    q_right[i] = m.qpos(leg_right_[i]);
+    q_left[i] = m.qpos(leg_left_[i]);
   }
-  odometry_.reset(X0, q_right_.head<6>(), q_left_.head<6>());
+  odometry_.reset(X0, q_right, q_left);
   command_gripper(d_.gripper.max_rad);
   const double open = 0.5 * d_.gripper.max_rad;
   m.set_qpos(finger_, open);
@@ -166,24 +165,23 @@ void MujocoRobot::walk_tick() {
       const Pose heading = place(Pose(Eigen::AngleAxisd(r.pelvis_yaw_rad, Vec3::UnitZ())));
       ref_.pelvis_yaw_rad = std::atan2(heading.linear()(1, 0), heading.linear()(0, 0));
       control::WalkingReference commanded = ref_;
-      zmp_desired_ = ref_.p_W_zmp_ref;
       if (stabiliser_) {
         const control::BalanceOutput& out = stabiliser_->update(balance_input(), dt);
         commanded.X_WF_right = control::BalanceStabiliser::adjusted(ref_.X_WF_right, out.foot_tilt_rad[0], out.foot_dz_m[0]);
         commanded.X_WF_left = control::BalanceStabiliser::adjusted(ref_.X_WF_left, out.foot_tilt_rad[1], out.foot_dz_m[1]);
-        zmp_desired_ = out.zmp_desired;
       }
       if (!fallen_ && legs_->solve(commanded)) {
         X_WB_cmd_ = legs_->X_WB();
-        q_right_ = legs_->q_right();
-        q_left_ = legs_->q_left();
+        const Eigen::VectorXd& q_right = legs_->q_right();
+        const Eigen::VectorXd& q_left = legs_->q_left();
         for (std::size_t i = 0; i < 6; ++i) {
           auto& a = *right_axes_[i];
           auto& b = *left_axes_[i];
-          a.target_velocity = (q_right_[i] - a.target) / dt;
-          b.target_velocity = (q_left_[i] - b.target) / dt;
-          a.target = q_right_[i];
-          b.target = q_left_[i];
+          const auto j = static_cast<Eigen::Index>(i);
+          a.target_velocity = (q_right[j] - a.target) / dt;
+          b.target_velocity = (q_left[j] - b.target) / dt;
+          a.target = q_right[j];
+          b.target = q_left[j];
         }
       }
     }

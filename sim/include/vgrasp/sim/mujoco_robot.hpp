@@ -93,10 +93,8 @@ class MujocoRobot final : public control::RobotInterface {
   Pose X_W_plan_end_ = Pose::Identity();
   Pose X_WB_cmd_ = Pose::Identity();  ///< the pelvis the legs were last commanded for
   control::WalkingReference ref_;
-  Eigen::VectorXd q_right_, q_left_;
   std::unique_ptr<LegPostures> legs_;
   std::optional<control::BalanceStabiliser> stabiliser_;
-  Vec2 zmp_desired_ = Vec2::Zero();
   int root_ = -1, pelvis_ = -1, gyro_ = -1, force_[2] = {-1, -1}, torque_[2] = {-1, -1}, sole_[2] = {-1, -1};
   std::vector<int> neck_, arm_, leg_right_, leg_left_;
   int finger_ = -1, finger_b_ = -1, camera_site_ = -1, gripper_site_ = -1, box_ = -1;
