@@ -286,7 +286,10 @@ await page2.waitForFunction(() => window.vgrasp.links && window.vgrasp.links.ste
                             { timeout: 15000 }).catch(() => fail("the stereo cameras never linked"));
 await page2.click("#model-capture");
 try {
-  await page2.waitForFunction(() => window.vgrasp.modelling.script.views.some((v) => v.name === "capture1"), { timeout: 15000 });
+  // The pair's images come before the console's reply that ends the capture: wait for both.
+  await page2.waitForFunction(() => window.vgrasp.modelling.script.views.some((v) => v.name === "capture1") &&
+                                    window.vgrasp.replies.some((r) => r.ok && (r.detail || "").startsWith("stereo pair")),
+                              { timeout: 15000 });
 } catch {
   await fail("no stereo capture: " + JSON.stringify(await page2.evaluate(() => window.vgrasp.replies.slice(-3))));
 }
