@@ -152,6 +152,15 @@ std::string validate(const v1::RobotState& s) {
     err << "X_WB.translation_m: more than 1 km from the origin; ";
   if (s.has_walking())
     if (const std::string p = validate(s.walking()); !p.empty()) err << "walking." << p << "; ";
+  if (s.has_imu()) {
+    const auto& d = s.imu().down_b();
+    const double n2 = d.x() * d.x() + d.y() * d.y() + d.z() * d.z();
+    if (!s.imu().has_down_b() || !(std::abs(n2 - 1.0) < 0.01))
+      err << "imu.down_B: expected a unit vector (gravity's direction in the pelvis frame); ";
+    const auto& w = s.imu().gyro_b_rad_s();
+    if (!(std::abs(w.x()) <= kMaxRate && std::abs(w.y()) <= kMaxRate && std::abs(w.z()) <= kMaxRate))
+      err << "imu.gyro_B_rad_s: expected finite rates up to " << kMaxRate << " rad/s; ";
+  }
   return join(err);
 }
 
@@ -235,6 +244,12 @@ void to_proto(const control::RobotState& s, v1::RobotState& out) {
   out.set_steps_queued(static_cast<std::uint32_t>(std::max(0, s.steps_queued)));
   if (s.has_walking) to_proto(s.walking, s.t_s, *out.mutable_walking());
   else out.clear_walking();
+  if (s.has_imu) {
+    set_point(*out.mutable_imu()->mutable_down_b(), s.down_B.x(), s.down_B.y(), s.down_B.z());
+    set_point(*out.mutable_imu()->mutable_gyro_b_rad_s(), s.gyro_B.x(), s.gyro_B.y(), s.gyro_B.z());
+  } else {
+    out.clear_imu();
+  }
 }
 
 void to_proto(const control::WalkingSample& w, double t_s, v1::WalkingSample& out) {
@@ -270,6 +285,13 @@ control::RobotState from_proto(const v1::RobotState& s) {
   r.steps_queued = static_cast<int>(s.steps_queued());
   r.has_walking = s.has_walking();
   if (r.has_walking) r.walking = from_proto(s.walking());
+  r.has_imu = s.has_imu();
+  if (r.has_imu) {
+    const auto& d = s.imu().down_b();
+    const auto& w = s.imu().gyro_b_rad_s();
+    r.down_B = Vec3(d.x(), d.y(), d.z());
+    r.gyro_B = Vec3(w.x(), w.y(), w.z());
+  }
   return r;
 }
 

@@ -1,5 +1,5 @@
 // The robot messages' walking steps (protocol 1.3): back and side steps survive the wire,
-// out-of-range values are refused naming the field.
+// out-of-range values are refused naming the field; the robot's IMU (1.8) likewise.
 #include "vgrasp/proto/robot_convert.hpp"
 
 #include <cmath>
@@ -31,6 +31,34 @@ TEST(RobotConvert, StepsOutOfRangeAreRefusedNamingTheField) {
   EXPECT_THAT(validate(steps_command(-0.3, INFINITY, 0.0)), HasSubstr("length_m: expected -0.2..0.5"));
   EXPECT_THAT(validate(steps_command(0.05, INFINITY, 0.25)), HasSubstr("lateral_m: expected -0.2..0.2"));
   EXPECT_THAT(validate(steps_command(0.05, INFINITY, NAN)), HasSubstr("lateral_m"));
+}
+
+TEST(RobotConvert, TheImuRoundTripsAndABadOneIsRefusedNamingTheField) {
+  control::RobotState s;
+  s.has_imu = true;
+  s.down_B = Vec3(0.1, -0.2, -std::sqrt(1 - 0.05));
+  s.gyro_B = Vec3(0.3, -0.4, 0.05);
+  v1::RobotState m;
+  to_proto(s, m);
+  EXPECT_EQ(validate(m), "");
+  const control::RobotState back = from_proto(m);
+  EXPECT_TRUE(back.has_imu);
+  EXPECT_EQ(back.down_B, s.down_B);
+  EXPECT_EQ(back.gyro_B, s.gyro_B);
+  control::RobotState none;  // a robot without an IMU sends none
+  to_proto(none, m);
+  EXPECT_FALSE(m.has_imu());
+  EXPECT_FALSE(from_proto(m).has_imu);
+
+  to_proto(s, m);
+  m.mutable_imu()->mutable_down_b()->set_z(-2.0);
+  EXPECT_THAT(validate(m), HasSubstr("imu.down_B: expected a unit vector"));
+  to_proto(s, m);
+  m.mutable_imu()->mutable_gyro_b_rad_s()->set_y(NAN);
+  EXPECT_THAT(validate(m), HasSubstr("imu.gyro_B_rad_s"));
+  to_proto(s, m);
+  m.mutable_imu()->clear_down_b();
+  EXPECT_THAT(validate(m), HasSubstr("imu.down_B"));
 }
 
 }  // namespace

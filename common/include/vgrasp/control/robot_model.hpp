@@ -23,6 +23,7 @@
 #include <deque>
 #include <functional>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include "vgrasp/control/arm_ik.hpp"
@@ -64,6 +65,12 @@ struct RobotState {
   int steps_queued = 0;                 ///< steps accepted but not started
   bool has_walking = false;             ///< the robot reports its walking references
   WalkingSample walking;
+  /// The robot's IMU, where it has one: gravity's direction in the pelvis frame from the
+  /// robot's attitude filter (unit; (0, 0, -1) upright; control::AttitudeFilter) and the gyro
+  /// (rad/s, pelvis frame). The safety layer's fall detector reads them.
+  bool has_imu = false;
+  Vec3 down_B = Vec3(0, 0, -1);
+  Vec3 gyro_B = Vec3::Zero();
 };
 
 class RobotInterface {
@@ -80,6 +87,9 @@ class RobotInterface {
   /// configuration at the grasp and the opening it pre-shapes the gripper to. A safety
   /// layer lets the gripper close below that opening only with the arm there.
   virtual void note_verified_grasp(const Vec6d& /*q_arm*/, double /*preshape_opening_m*/) {}
+  /// Why the robot must not move on (a safety layer's safe stop: a fall detected); empty when
+  /// nothing stops it. Latched: a behaviour that sees one ends.
+  virtual std::string fault() const { return {}; }
 };
 
 /// Parameters of the in-process kinematic model.

@@ -15,12 +15,13 @@
 namespace vgrasp::proto {
 
 inline constexpr std::uint32_t kProtocolMajor = 1;
-inline constexpr std::uint32_t kProtocolMinor = 7;  // 1: robot and simulator messages (20–25); 2: modelling (40–41);
+inline constexpr std::uint32_t kProtocolMinor = 8;  // 1: robot and simulator messages (20–25); 2: modelling (40–41);
                                                     // 3: back and side steps (WalkStep.lateral_m, length_m < 0);
                                                     // 4: clock-offset echoes, ROLE_OPERATOR, PERMISSION_DENIED,
                                                     //    RESOURCE_EXHAUSTED; 5: AMBIGUOUS, X_CO_alternative;
                                                     // 6: ControlStatus, ControlRequest; 7: walking samples, OUTCOME_FELL,
-                                                    //    the assumed table, image snapshots (PNG)
+                                                    //    the assumed table, image snapshots (PNG); 8: the robot's IMU
+                                                    //    (RobotState.imu)
 inline constexpr std::size_t kDefaultMaxMessageBytes = 8u << 20;  // 8 MiB, once the peer is authenticated
 inline constexpr std::size_t kDefaultMaxHelloBytes = 4u << 10;     // 4 KiB: anything before the peer's Hello
 inline constexpr std::size_t kMaxVarintBytes = 10;
