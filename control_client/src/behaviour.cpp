@@ -214,6 +214,14 @@ void Behaviour::tick(double t_s) {
   q_arm_now_ = rs.q_arm;
   const bool fresh = obs_count_ > 0 && t_ - last_obs_t_ <= cfg_.behaviour.freshness_s;
 
+  // A safe stop below (the safety layer detected a fall): the robot takes no more commands;
+  // the behaviour ends and says why.
+  if (!is_final(state_))
+    if (const std::string fault = robot_.fault(); !fault.empty()) {
+      set_state(BehaviourState::kFailed, "safe stop: " + fault);
+      return;
+    }
+
   if (rs.standing_still) {
     if (standing_since_ < 0) standing_since_ = t_;
   } else {

@@ -249,6 +249,9 @@ ClientConfig parse_client_config(const std::string& yaml_text, const std::string
        [&](N n, K k) { c.safety.min_rotation_sigma_rad = control::deg2rad(p.non_negative(n, k)); }},
       {"jump_settle_observations", [&](N n, K k) { c.safety.jump_settle_observations = p.integer(n, k, 1); }},
       {"grasp_arm_tolerance_deg", [&](N n, K k) { c.safety.grasp_arm_tolerance_rad = control::deg2rad(p.positive(n, k)); }},
+      {"fall_max_tilt_deg", [&](N n, K k) { c.safety.fall.max_tilt_rad = control::deg2rad(p.positive(n, k)); }},
+      {"fall_onset_tilt_deg", [&](N n, K k) { c.safety.fall.onset_tilt_rad = control::deg2rad(p.positive(n, k)); }},
+      {"fall_onset_rate_deg_s", [&](N n, K k) { c.safety.fall.onset_rate_rad_s = control::deg2rad(p.positive(n, k)); }},
   };
   Readers box{
       {"width_m", [&](N n, K k) { c.box.width_m = p.positive(n, k); }},

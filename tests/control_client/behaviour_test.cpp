@@ -372,6 +372,57 @@ TEST(Behaviour, OperatorAbortEndsTheRunWithoutFurtherCommands) {
   EXPECT_NE(sim.behaviour->abort("twice"), "");
 }
 
+// A robot whose layer below reports a fault (the safety layer's safe stop on a fall).
+class FaultingRobot final : public RobotInterface {
+ public:
+  explicit FaultingRobot(RobotInterface& r) : r_(r) {}
+  std::string why;
+  int commands_after_fault = 0;
+  RobotState read() const override { return r_.read(); }
+  void command_neck(const Vec2& q, const Vec2& qd) override { count(), r_.command_neck(q, qd); }
+  void command_arm(const control::Vec6d& q) override { count(), r_.command_arm(q); }
+  void command_gripper(double o) override { count(), r_.command_gripper(o); }
+  void command_steps(const std::vector<control::StepCommand>& s) override { count(), r_.command_steps(s); }
+  void stop_walking() override { r_.stop_walking(); }
+  std::string fault() const override { return why; }
+
+ private:
+  void count() { commands_after_fault += why.empty() ? 0 : 1; }
+  RobotInterface& r_;
+};
+
+TEST(Behaviour, AFaultBelowEndsItFailedAndItCommandsNothingMore) {
+  Sim sim;
+  sim.start(box_at(1.2, 20.0, kTableZ), deg2rad(20.0));
+  FaultingRobot faulting(*sim.robot);
+  Behaviour b(sim.desc, sim.cfg, faulting);
+  const double dt = 1.0 / sim.cfg.behaviour.tick_hz;
+  double next_frame = 0.0;
+  int steps_at_fault = -1;
+  while (!b.finished() && sim.robot->read().t_s < 60.0) {
+    sim.robot->step(dt);
+    const RobotState rs = sim.robot->read();
+    if (steps_at_fault < 0 && rs.steps_done >= 1 && !rs.standing_still) {
+      faulting.why = "fall detected at t = 1.000 s: pelvis tilted 12.5 deg (limit 12.0)";
+      steps_at_fault = b.steps_commanded();
+    }
+    if (rs.t_s >= next_frame) {
+      next_frame += 1.0 / 30.0;
+      if (auto obs = sim.vision.observe(sim.desc, rs)) b.on_observation(*obs);
+    }
+    b.tick(rs.t_s);
+  }
+  ASSERT_GE(steps_at_fault, 0) << "walked";
+  EXPECT_EQ(b.state(), BehaviourState::kFailed);
+  EXPECT_NE(b.reason().find("safe stop: fall detected"), std::string::npos) << b.reason();
+  EXPECT_EQ(b.steps_commanded(), steps_at_fault);
+  for (int i = 0; i < 100; ++i) {
+    sim.robot->step(dt);
+    b.tick(sim.robot->read().t_s);
+  }
+  EXPECT_EQ(faulting.commands_after_fault, 0);
+}
+
 TEST(Behaviour, GripperNeverClosesWhenTheArmDoesNotReachTheVerifiedGrasp) {
   Sim sim;
   sim.start(box_at(1.2, 20.0, kTableZ), deg2rad(20.0));

@@ -49,16 +49,52 @@ std::string SafetyLimits::validate() const {
     return "min_position_sigma_m: expected 0 <= value < max_position_sigma_m";
   if (!(min_rotation_sigma_rad >= 0 && min_rotation_sigma_rad < 0.5)) return "min_rotation_sigma_rad: expected 0..0.5";
   if (!(grasp_arm_tolerance_rad > 0)) return "grasp_arm_tolerance_rad: expected > 0";
+  try {
+    fall.validate();
+  } catch (const std::invalid_argument& e) {
+    const std::string m = e.what();  // "FallDetectorOptions.field = v: expected ..."
+    return "fall." + m.substr(m.find('.') + 1);
+  }
   return {};
 }
+
+namespace {
+
+const SafetyLimits& validated(const SafetyLimits& limits) {
+  if (const std::string e = limits.validate(); !e.empty()) throw std::invalid_argument("SafetyLimits." + e);
+  return limits;
+}
+
+}  // namespace
 
 SafetyFilter::SafetyFilter(RobotInterface& robot, const RobotDescription& description, SafetyLimits limits)
     : robot_(robot),
       desc_(description),
-      lim_(limits),
+      lim_(validated(limits)),
       neck_(control::limits<2>(description.neck.joints, false), control::limits<2>(description.neck.joints, true)),
-      arm_(control::limits<6>(description.right_arm.joints, false), control::limits<6>(description.right_arm.joints, true)) {
-  if (const std::string e = lim_.validate(); !e.empty()) throw std::invalid_argument("SafetyLimits." + e);
+      arm_(control::limits<6>(description.right_arm.joints, false), control::limits<6>(description.right_arm.joints, true)),
+      fall_(lim_.fall) {}
+
+bool SafetyFilter::refuse_after_fault(const char* what) {
+  if (fault_.empty()) return false;
+  ++counters_.refused_after_fault;
+  event("after_fault", std::string(what) + " refused: safe stop (" + fault_ + ")");
+  return true;
+}
+
+void SafetyFilter::safe_stop(const RobotState& rs) {
+  fault_ = "fall detected at t = " + fmt3(rs.t_s) + " s: " + fall_.reason();
+  ++counters_.falls;
+  if (!rs.standing_still || rs.steps_queued > 0) {
+    robot_.stop_walking();
+    ++counters_.stops;
+  }
+  if (neck_.started()) neck_.brake();
+  if (arm_.started()) {
+    arm_.brake();
+    arm_request_ = arm_.target();
+  }
+  event("fall", fault_ + ": safe stop (no further steps, the step in progress finishes; neck and arm brake to rest)");
 }
 
 void SafetyFilter::event(const std::string& kind, const std::string& detail) {
@@ -75,6 +111,7 @@ void SafetyFilter::stop(const std::string& kind, const std::string& detail) {
 }
 
 void SafetyFilter::command_neck(const Vec2& q, const Vec2& qd) {
+  if (refuse_after_fault("neck command")) return;
   if (!finite(q) || !finite(qd)) {
     ++counters_.rejected_non_finite;
     return event("non_finite", "neck command with a non-finite value dropped");
@@ -111,6 +148,7 @@ bool SafetyFilter::pose_fresh(double t_s) const {
 }
 
 void SafetyFilter::command_arm(const Vec6d& q) {
+  if (refuse_after_fault("arm command")) return;
   if (!finite(q)) {
     ++counters_.rejected_non_finite;
     return event("non_finite", "arm command with a non-finite value dropped");
@@ -174,6 +212,7 @@ void SafetyFilter::note_verified_grasp(const Vec6d& q_arm, double preshape_openi
 }
 
 void SafetyFilter::command_gripper(double opening_m) {
+  if (refuse_after_fault("gripper command")) return;
   if (!std::isfinite(opening_m)) {
     ++counters_.rejected_non_finite;
     return event("non_finite", "gripper command with a non-finite value dropped");
@@ -199,6 +238,7 @@ void SafetyFilter::command_gripper(double opening_m) {
 }
 
 std::string SafetyFilter::walking_blocked_reason(double t_s) const {
+  if (!fault_.empty()) return "safe stop: " + fault_;
   if (!last_obs_t_) return "no object observation yet";
   if (t_s - *last_obs_t_ > lim_.pose_freshness_s)
     return "object pose " + fmt3(t_s - *last_obs_t_) + " s old (limit " + fmt3(lim_.pose_freshness_s) + " s)";
@@ -210,6 +250,11 @@ std::string SafetyFilter::walking_blocked_reason(double t_s) const {
 }
 
 void SafetyFilter::command_steps(const std::vector<StepCommand>& steps) {
+  if (!fault_.empty()) {
+    ++counters_.steps_refused;
+    refuse_after_fault("step command");
+    return;
+  }
   for (const StepCommand& s : steps) {
     if (!std::isfinite(s.length_m) || std::isnan(s.turn_radius_m) || !std::isfinite(s.lateral_m)) {
       ++counters_.rejected_non_finite;
@@ -308,6 +353,10 @@ void SafetyFilter::note_observation(double t_s, const Pose& X_WO, PoseSigma sigm
 }
 
 void SafetyFilter::check(double t_s) {
+  if (fault_.empty()) {
+    const RobotState now = robot_.read();
+    if (now.has_imu && fall_.update(now.t_s, now.down_B, now.gyro_B)) safe_stop(now);
+  }
   if (neck_.started() && !neck_.at_target()) {
     neck_.advance(t_s);
     forward_neck();

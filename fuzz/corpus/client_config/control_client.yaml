@@ -82,6 +82,9 @@ safety:                      # the safety layer between behaviour and robot (sec
   min_position_sigma_m: 0.0005       # uncertainties are never taken below these floors
   min_rotation_sigma_deg: 0.1        # (the detector's own floor is applied first)
   grasp_arm_tolerance_deg: 1.5   # the gripper closes only with the arm this close to the verified grasp
+  fall_max_tilt_deg: 12.0        # a robot reporting its IMU: a pelvis tilted more is falling (safe stop) ...
+  fall_onset_tilt_deg: 5.0       # ... and so is one tilted more than this
+  fall_onset_rate_deg_s: 20.0    #     while tilting away faster than this
 box:                         # the box carrying the marker (marker on the front face)
   width_m: 0.06
   height_m: 0.12

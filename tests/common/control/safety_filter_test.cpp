@@ -391,3 +391,126 @@ TEST(SetpointLimiter, ReachesTheTargetWithinSpeedAndAccelerationAndStopsOnIt) {
 
 }  // namespace
 }  // namespace vgrasp::control
+
+namespace vgrasp::control {
+namespace {
+
+// The kinematic robot with an IMU the test sets: it tips about its y axis at `rate` from
+// `tip_from_s` on (the gyro reads the rate, gravity's direction follows the tilt), and
+// sways +-sway_deg at 1 Hz before.
+class TippingRobot final : public RobotInterface {
+ public:
+  explicit TippingRobot(const RobotDescription& d) : robot_(d) {}
+  KinematicRobot& inner() { return robot_; }
+  double tip_from_s = 1e9, rate_rad_s = 0.0, sway_rad = 0.0;
+  RobotState read() const override {
+    RobotState s = robot_.read();
+    const double t = s.t_s;
+    double tilt = sway_rad * std::sin(2 * M_PI * t), rate = sway_rad * 2 * M_PI * std::cos(2 * M_PI * t);
+    if (t > tip_from_s) {
+      tilt = rate_rad_s * (t - tip_from_s);
+      rate = rate_rad_s;
+    }
+    s.has_imu = true;
+    s.down_B = Eigen::AngleAxisd(tilt, Vec3::UnitY()).toRotationMatrix().transpose() * Vec3(0, 0, -1);
+    s.gyro_B = Vec3(0, rate, 0);
+    return s;
+  }
+  void command_neck(const Vec2& q, const Vec2& qd) override { robot_.command_neck(q, qd); }
+  void command_arm(const Vec6d& q) override { robot_.command_arm(q); }
+  void command_gripper(double o) override { robot_.command_gripper(o); }
+  void command_steps(const std::vector<StepCommand>& s) override { robot_.command_steps(s); }
+  void stop_walking() override { robot_.stop_walking(); }
+
+ private:
+  KinematicRobot robot_;
+};
+
+struct FallRig {
+  RobotDescription desc = suralp_description();
+  TippingRobot robot{desc};
+  SafetyFilter safety{robot, desc};
+  std::vector<std::string> kinds;
+  FallRig() {
+    safety.on_event = [this](const std::string& k, const std::string&) { kinds.push_back(k); };
+  }
+  void run(double seconds) {
+    for (int i = 0; i < static_cast<int>(std::lround(seconds * 100)); ++i) {
+      robot.inner().step(0.01);
+      safety.check(robot.read().t_s);
+    }
+  }
+};
+
+TEST(SafetyFall, WalkingSwayIsNotAFall) {
+  FallRig r;
+  r.robot.sway_rad = 2.0 * M_PI / 180;  // twice the largest tilt seen walking under physics
+  r.safety.note_observation(0.0, Pose::Identity(), {0.01, 0.01});
+  r.run(10.0);
+  EXPECT_TRUE(r.safety.fault().empty()) << r.safety.fault();
+  EXPECT_EQ(r.safety.counters().falls, 0u);
+}
+
+TEST(SafetyFall, AFallStopsTheWalkBrakesTheArmAndRefusesEverythingAfter) {
+  FallRig r;
+  r.safety.note_observation(0.0, Pose::Identity(), {0.01, 0.01});
+  r.safety.command_steps({{0.08, kInf}, {0.08, kInf}, {0.08, kInf}, {0.08, kInf}});
+  Vec6d far = Vec6d::Zero();
+  far[0] = -1.0;
+  r.robot.tip_from_s = 0.5;
+  r.robot.rate_rad_s = 40.0 * M_PI / 180;
+  for (int i = 0; i < 100 && r.safety.fault().empty(); ++i) {
+    if (i == 45) r.safety.command_arm(far);  // a long arm motion under way when the robot tips
+    r.robot.inner().step(0.01);
+    r.safety.note_observation(r.robot.read().t_s, Pose::Identity(), {0.01, 0.01});
+    r.safety.check(r.robot.read().t_s);
+  }
+  const std::string fault = r.safety.fault();
+  ASSERT_FALSE(fault.empty()) << "40 deg/s past 5 degrees is a fall";
+  const double t_detect = r.robot.read().t_s;
+  // 5 degrees at 40 deg/s: 0.125 s after the tip began, within a tick.
+  EXPECT_NEAR(t_detect, 0.5 + 5.0 / 40.0, 0.02) << fault;
+  EXPECT_NE(fault.find("fall detected"), std::string::npos) << fault;
+  EXPECT_EQ(r.safety.counters().falls, 1u);
+  EXPECT_EQ(r.robot.read().steps_queued, 0) << "no further steps";
+  const Vec6d arm_at_stop = r.robot.read().q_arm;
+  r.run(3.0);
+  // The arm braked to rest near where it was: at 120 deg/s and 360 deg/s^2 the stopping
+  // distance is at most v^2 / 2a = 20 degrees; the commanded target was 57 degrees away.
+  EXPECT_LT((r.robot.read().q_arm - arm_at_stop).cwiseAbs().maxCoeff(), 0.35);
+  EXPECT_GT((r.robot.read().q_arm - far).cwiseAbs().maxCoeff(), 0.3);
+  const RobotState before = r.robot.read();
+  r.safety.command_steps({{0.08, kInf}});
+  r.safety.command_arm(Vec6d::Zero());
+  r.safety.command_neck(Vec2(0.3, 0.3), Vec2::Zero());
+  r.safety.command_gripper(0.0);
+  r.run(2.0);
+  const RobotState after = r.robot.read();
+  EXPECT_EQ(after.steps_queued, 0);
+  EXPECT_EQ(after.steps_done, before.steps_done);
+  EXPECT_EQ(after.q_arm, before.q_arm);
+  EXPECT_EQ(after.q_neck, before.q_neck);
+  EXPECT_EQ(after.gripper_opening_m, before.gripper_opening_m);
+  EXPECT_EQ(r.safety.counters().refused_after_fault, 4u);
+  EXPECT_NE(r.safety.walking_blocked_reason(after.t_s).find("safe stop"), std::string::npos);
+  EXPECT_NE(std::find(r.kinds.begin(), r.kinds.end(), "fall"), r.kinds.end());
+  EXPECT_EQ(r.safety.fault(), fault) << "latched";
+}
+
+TEST(SafetyFall, ARobotWithoutAnImuIsNeverJudgedFallen) {
+  const RobotDescription d = suralp_description();
+  KinematicRobot robot(d);
+  SafetyFilter safety(robot, d);
+  for (int i = 0; i < 100; ++i) {
+    robot.step(0.01);
+    safety.check(robot.read().t_s);
+  }
+  EXPECT_FALSE(robot.read().has_imu);
+  EXPECT_TRUE(safety.fault().empty());
+  SafetyLimits bad;
+  bad.fall.onset_tilt_rad = 1.0;  // above max_tilt_rad
+  EXPECT_NE(bad.validate().find("fall.onset_tilt_rad"), std::string::npos) << bad.validate();
+}
+
+}  // namespace
+}  // namespace vgrasp::control

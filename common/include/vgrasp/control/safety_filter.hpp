@@ -29,6 +29,13 @@
 //  * Observation times (robot clock): one ahead of the robot's time by more than
 //    max_clock_lead_s, or older than the newest accepted, is rejected, so a forged
 //    time can neither keep a pose fresh nor reset the motion check.
+//  * Falls: where the robot reports its IMU (RobotState::has_imu), each check() feeds its
+//    attitude to a fall detector (attitude.hpp: tilt beyond fall.max_tilt_rad, or beyond
+//    fall.onset_tilt_rad while tilting away faster than fall.onset_rate_rad_s). On a fall
+//    the filter makes a safe stop: walking is stopped (the step in progress finishes: both
+//    feet come down), the neck and arm setpoints brake to rest where they are, and from
+//    then on every step, neck, arm and gripper command is refused (the gripper keeps what
+//    it holds). fault() says why, for the behaviour to end on; latched.
 //  * Uncertainties are floored at min_position_sigma_m / min_rotation_sigma_rad: a
 //    pose that claims zero covariance is not taken as perfectly certain (the
 //    detector's own floor, vision::pose_sigma_floor, is applied by the caller).
@@ -41,6 +48,7 @@
 #include <optional>
 #include <string>
 
+#include "vgrasp/control/attitude.hpp"
 #include "vgrasp/control/robot_model.hpp"
 #include "vgrasp/control/setpoint_limiter.hpp"
 
@@ -63,6 +71,7 @@ struct SafetyLimits {
   double min_position_sigma_m = 0.0005;
   double min_rotation_sigma_rad = 0.1 * M_PI / 180.0;
   double grasp_arm_tolerance_rad = 0.026;  ///< 1.5°
+  FallDetectorOptions fall;                ///< the fall detector's thresholds
   /// Empty when usable, else the field at fault.
   std::string validate() const;
 };
@@ -78,6 +87,8 @@ struct SafetyCounters {
   std::uint64_t observations_backwards = 0; ///< time before the newest accepted
   std::uint64_t object_motion = 0;          ///< the object seemed to move too fast
   std::uint64_t arm_holds = 0;              ///< arm commands toward the grasp held (stale pose)
+  std::uint64_t falls = 0;                  ///< safe stops on a detected fall (0 or 1: latched)
+  std::uint64_t refused_after_fault = 0;    ///< commands refused after the safe stop
 };
 
 /// 1-σ uncertainty of an observed pose.
@@ -100,6 +111,8 @@ class SafetyFilter final : public RobotInterface {
   void command_steps(const std::vector<StepCommand>& steps) override;
   void stop_walking() override { robot_.stop_walking(); }
   void note_verified_grasp(const Vec6d& q_arm, double preshape_opening_m) override;
+  /// The safe stop's reason (a detected fall), or the robot's own fault; empty when none.
+  std::string fault() const override { return fault_.empty() ? robot_.fault() : fault_; }
 
   /// Empty when an observation captured at robot time `t_s` may be used now, else why
   /// not (counted and reported: ahead of the robot's clock, or older than the newest
@@ -109,9 +122,9 @@ class SafetyFilter final : public RobotInterface {
   /// object's pose in the world (odometry) frame and its 1-σ uncertainty (0 when
   /// unknown: the floors apply).
   void note_observation(double t_s, const Pose& X_W_object, PoseSigma sigma);
-  /// Periodic check (each control tick at robot time t_s): moves the neck and arm
-  /// setpoints on, and stops walking when the pose went stale while steps are queued or
-  /// in progress.
+  /// Periodic check (each control tick at robot time t_s): runs the fall detector on the
+  /// robot's IMU (a fall: the safe stop), moves the neck and arm setpoints on, and stops
+  /// walking when the pose went stale while steps are queued or in progress.
   void check(double t_s);
 
   const SafetyCounters& counters() const { return counters_; }
@@ -122,6 +135,9 @@ class SafetyFilter final : public RobotInterface {
  private:
   void event(const std::string& kind, const std::string& detail);
   void stop(const std::string& kind, const std::string& detail);
+  void safe_stop(const RobotState& rs);
+  /// True (and counted) when a command must be refused because of the safe stop.
+  bool refuse_after_fault(const char* what);
   RobotInterface& robot_;
   const RobotDescription& desc_;
   SafetyLimits lim_;
@@ -152,6 +168,8 @@ class SafetyFilter final : public RobotInterface {
   Vec6d arm_sent_ = Vec6d::Constant(std::nan(""));
   std::optional<Vec6d> arm_request_;  ///< the behaviour's target (clamped)
   bool arm_holding_ = false;
+  FallDetector fall_;
+  std::string fault_;
 };
 
 }  // namespace vgrasp::control
