@@ -82,6 +82,12 @@ std::vector<double> MujocoModel::sensor_values(int sensor) const {
   return std::vector<double>(d_->sensordata + a, d_->sensordata + a + n);
 }
 
+Vec3 MujocoModel::sensor_vec3(int sensor) const {
+  if (m_->sensor_dim[sensor] != 3) throw std::invalid_argument("MujocoModel::sensor_vec3: the sensor is not three-dimensional");
+  const double* v = d_->sensordata + m_->sensor_adr[sensor];
+  return Vec3(v[0], v[1], v[2]);
+}
+
 double MujocoModel::total_mass_kg() const {
   double m = 0;
   for (int b = 0; b < m_->nbody; ++b) m += m_->body_mass[b];

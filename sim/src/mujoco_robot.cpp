@@ -56,6 +56,7 @@ MujocoRobot::MujocoRobot(control::RobotDescription description, MujocoRobotOptio
   root_ = m.joint("root");
   pelvis_ = m.body("pelvis");
   gyro_ = m.sensor("imu_gyro");
+  accel_ = m.sensor("imu_accel");
   force_[0] = m.sensor("r_ankle_force");
   force_[1] = m.sensor("l_ankle_force");
   torque_[0] = m.sensor("r_ankle_torque");
@@ -83,6 +84,7 @@ MujocoRobot::MujocoRobot(control::RobotDescription description, MujocoRobotOptio
     q_left[i] = m.qpos(leg_left_[i]);
   }
   odometry_.reset(X0, q_right, q_left);
+  attitude_.reset(X0.linear());
   command_gripper(d_.gripper.max_rad);
   const double open = 0.5 * d_.gripper.max_rad;
   m.set_qpos(finger_, open);
@@ -159,6 +161,7 @@ void MujocoRobot::walk_tick() {
       auto place = [&](const Pose& X_P) { return X_W_plan_ * (backwards_ ? mirrored(X_P) : X_P); };
       ref_ = r;
       ref_.p_W_com = place(Pose(Eigen::Translation3d(r.p_W_com))).translation();
+      ref_.a_W_com = place(Pose(Eigen::Translation3d(r.a_W_com))).translation() - place(Pose::Identity()).translation();
       ref_.p_W_zmp_ref = place(Pose(Eigen::Translation3d(r.p_W_zmp_ref.x(), r.p_W_zmp_ref.y(), 0.0))).translation().head<2>();
       ref_.X_WF_right = place(r.X_WF_right);
       ref_.X_WF_left = place(r.X_WF_left);
@@ -194,7 +197,8 @@ void MujocoRobot::walk_tick() {
     ql[i] = m.qpos(leg_left_[i]);
   }
   const auto w = m.sensor_values(gyro_);
-  odometry_.update(qr, ql, walking_ ? ref_.phase : control::SupportPhase::kDouble, Vec3(w[0], w[1], w[2]), dt);
+  gyro_B_ = Vec3(w[0], w[1], w[2]);
+  odometry_.update(qr, ql, walking_ ? ref_.phase : control::SupportPhase::kDouble, gyro_B_, dt);
 }
 
 control::BalanceInput MujocoRobot::balance_input() const {
@@ -220,6 +224,10 @@ void MujocoRobot::step(double dt) {
     servo_.apply(m);
     m.step();
     tick_left_ -= h;
+    // The IMU's attitude filter at the physics' rate (a gyro sampled at the control tick
+    // aliases the servos' vibration into a drift); the pelvis's own acceleration as far as
+    // the robot knows it: the reference CoM's.
+    attitude_.update(m.sensor_vec3(gyro_), m.sensor_vec3(accel_), h, walking_ ? ref_.a_W_com : Vec3::Zero());
   }
   read_state();
 }
@@ -247,6 +255,9 @@ void MujocoRobot::read_state() {
   const std::optional<Vec2> zmp = combined_cop(soles(s.X_WB));
   w.has_zmp_measured = zmp.has_value();
   if (zmp) w.p_W_zmp_measured = *zmp;
+  s.has_imu = true;
+  s.down_B = attitude_.down_B();
+  s.gyro_B = gyro_B_;
 }
 
 std::array<control::SoleMeasurement, 2> MujocoRobot::soles(const Pose& X_WB) const {

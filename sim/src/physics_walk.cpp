@@ -252,6 +252,12 @@ PhysicsWalkResult walk_under_physics(const control::RobotDescription& robot, con
     return q;
   };
   odometry.reset(m.body_pose(pelvis), encoders(robot.right_leg), encoders(robot.left_leg));
+  control::AttitudeFilter attitude(o.attitude);
+  attitude.reset(m.body_pose(pelvis).linear());
+  control::FallDetector fall_detector(o.fall);
+  double tilt_err2 = 0;
+  long n_tilt = 0;
+  const int accel = m.sensor("imu_accel");
   const int gyro = m.sensor("imu_gyro"), f_right = m.sensor("r_ankle_force"), f_left = m.sensor("l_ankle_force");
   const int t_right = m.sensor("r_ankle_torque"), t_left = m.sensor("l_ankle_torque");
   double sum2 = 0, sensor2 = 0;
@@ -272,6 +278,9 @@ PhysicsWalkResult walk_under_physics(const control::RobotDescription& robot, con
       for (int i = 0; i < 3; ++i) m.data()->xfrc_applied[6 * pelvis + i] = pushing ? o.push_n[i] : 0.0;
       servo.apply(m);
       m.step();
+      // The IMU at the physics' rate: a gyro sampled at the control tick aliases the
+      // servos' vibration into a drift (2 degrees in a few seconds here).
+      attitude.update(m.sensor_vec3(gyro), m.sensor_vec3(accel), m.model()->opt.timestep, ref.a_W_com);
     }
     {
       const auto w = m.sensor_values(gyro);
@@ -281,10 +290,18 @@ PhysicsWalkResult walk_under_physics(const control::RobotDescription& robot, con
       else
         odometry.update(encoders(robot.right_leg), encoders(robot.left_leg), -m.sensor_values(f_right)[2],
                         -m.sensor_values(f_left)[2], Vec3(w[0], w[1], w[2]), o.walking.dt_s);
+      if (!fall_detector.fallen() && fall_detector.update(m.time(), attitude.down_B(), Vec3(w[0], w[1], w[2]))) {
+        r.fall_detected_at_s = m.time();
+        r.fall_detection = fall_detector.reason();
+      }
     }
     const Pose X = m.body_pose(pelvis);
     const double tilt = std::acos(std::clamp(X.linear()(2, 2), -1.0, 1.0));
     r.max_tilt_rad = std::max(r.max_tilt_rad, tilt);
+    const double tilt_error = std::abs(attitude.tilt_rad() - tilt);
+    tilt_err2 += tilt_error * tilt_error;
+    ++n_tilt;
+    r.tilt_error_max_rad = std::max(r.tilt_error_max_rad, tilt_error);
     if (X.translation().z() < 0.45 || tilt > 0.52) {
       r.fell = true;
       r.fell_at_s = m.time();
@@ -314,6 +331,8 @@ PhysicsWalkResult walk_under_physics(const control::RobotDescription& robot, con
       PhysicsWalkSample& sample = r.trace.emplace_back();
       sample.t_s = ref.t_s;
       sample.phase = ref.phase;
+      sample.tilt_rad = tilt;
+      sample.tilt_estimated_rad = attitude.tilt_rad();
       sample.zmp_ref = ref.p_W_zmp_ref;
       sample.zmp_desired = desired_zmp;
       sample.com_ref = ref.p_W_com;
@@ -387,6 +406,7 @@ PhysicsWalkResult walk_under_physics(const control::RobotDescription& robot, con
     r.margin_15mm_share = counted ? static_cast<double>(inside) / static_cast<double>(counted) : 0.0;
   }
   r.simulated_s = m.time();
+  r.tilt_error_rms_rad = n_tilt ? std::sqrt(tilt_err2 / static_cast<double>(n_tilt)) : 0.0;
   r.zmp_rms_m = n ? std::sqrt(sum2 / static_cast<double>(n)) : 0.0;
   r.sensor_vs_contacts_rms_m = n_sensor ? std::sqrt(sensor2 / static_cast<double>(n_sensor)) : 0.0;
   if (n) r.zmp_mean_error_m = mean / static_cast<double>(n);

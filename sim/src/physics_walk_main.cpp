@@ -1,6 +1,8 @@
-// physics_walk: the walking generator's gait under MuJoCo physics, open loop (no balance
-// stabiliser yet): does the robot of the description fall, and how far is the measured ZMP
-// from the reference? See sim/include/vgrasp/sim/physics_walk.hpp.
+// physics_walk: the walking generator's gait under MuJoCo physics, with the balance
+// stabiliser (or --open-loop): does the robot of the description fall, how far is the
+// measured ZMP from the reference, and does the IMU's fall detector see a fall coming?
+// See sim/include/vgrasp/sim/physics_walk.hpp.
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -26,7 +28,9 @@ int run_mixed(const control::RobotDescription& robot, const sim::PhysicsWalkOpti
     double period_s, double_support_s;
   };
   const Gait gaits[] = {{1.0, 0.2}, {0.7, 0.15}, {0.5, 0.1}};
-  int walked = 0, plans = 0, falls = 0, failed = 0;
+  int walked = 0, plans = 0, falls = 0, failed = 0, detected = 0, false_alarms = 0;
+  std::vector<double> lead_s;  // detection before the fall (s)
+  double tilt_err2 = 0, tilt_err_max = 0, tilt_ticks = 0, upright_max_tilt = 0;
   double sum2 = 0, margin_ticks = 0, ticks = 0, sim_s = 0, wall_s = 0, worst = 0;
   std::string worst_args;
   while (walked < swings) {
@@ -47,9 +51,25 @@ int run_mixed(const control::RobotDescription& robot, const sim::PhysicsWalkOpti
     walked += o.swings;
     sim_s += r.simulated_s;
     wall_s += r.wall_s;
+    const double n_r = static_cast<double>(r.trace.size());
+    tilt_err2 += r.tilt_error_rms_rad * r.tilt_error_rms_rad * n_r;
+    tilt_ticks += n_r;
+    tilt_err_max = std::max(tilt_err_max, r.tilt_error_max_rad);
+    if (r.fall_detected_at_s >= 0) ++detected;
+    if (r.fell && r.fall_detected_at_s >= 0) lead_s.push_back(r.fell_at_s - r.fall_detected_at_s);
+    if (!r.fell) upright_max_tilt = std::max(upright_max_tilt, r.max_tilt_rad);
+    if (!r.fell && r.fall_detected_at_s >= 0) {
+      ++false_alarms;
+      std::cout << "physics_walk: fall detected (" << r.fall_detection << ") but it did not fall: build/sim/physics_walk " << args
+                << "\n";
+    }
     if (r.fell) {
       ++falls;
-      std::cout << "physics_walk: FELL (" << r.reason << "): build/sim/physics_walk " << args << "\n";
+      std::cout << "physics_walk: FELL (" << r.reason << ")"
+                << (r.fall_detected_at_s >= 0 ? fmt::format(", detected {:.2f} s before ({})", r.fell_at_s - r.fall_detected_at_s,
+                                                            r.fall_detection)
+                                              : std::string(", not detected"))
+                << ": build/sim/physics_walk " << args << "\n";
     } else if (!r.reason.empty()) {
       ++failed;
       std::cout << "physics_walk: " << r.reason << ": build/sim/physics_walk " << args << "\n";
@@ -72,6 +92,16 @@ int run_mixed(const control::RobotDescription& robot, const sim::PhysicsWalkOpti
       walked, plans, seed, base.balance ? "with the stabiliser" : "open loop", falls, failed,
       ticks > 0 ? 1e3 * std::sqrt(sum2 / ticks) : 0.0, worst * 1e3, worst_args, ticks > 0 ? 100.0 * margin_ticks / ticks : 0.0,
       sim_s, wall_s);
+  std::sort(lead_s.begin(), lead_s.end());
+  std::cout << fmt::format(
+      "physics_walk: fall detector (IMU attitude filter): {} of {} falls detected{}, {} false alarms on the {} plans that "
+      "did not fall (their largest pelvis tilt {:.2f} deg); the filter's tilt against the truth {:.3f} deg rms, worst {:.2f} deg\n",
+      lead_s.size(), falls,
+      lead_s.empty() ? std::string()
+                     : fmt::format(" {:.2f}-{:.2f} s before the pelvis was down or past 30 deg (median {:.2f} s)", lead_s.front(),
+                                   lead_s.back(), lead_s[lead_s.size() / 2]),
+      false_alarms, plans - falls, upright_max_tilt * 57.2958, tilt_ticks > 0 ? std::sqrt(tilt_err2 / tilt_ticks) * 57.2958 : 0.0,
+      tilt_err_max * 57.2958);
   return 0;  // the falls are the measurement, not an error
 }
 
@@ -97,6 +127,7 @@ int main(int argc, char** argv) {
   app.add_option("--push", push, "a push on the pelvis: FX FY (N, world) for 0.1 s at --push-at")->expected(2);
   app.add_option("--push-at", o.push_at_s, "when to push (s)")->capture_default_str();
   app.add_option("--servo-settle", o.servo_settle_s, "the joint servo's settling time (s)")->capture_default_str();
+  app.add_option("--imu-gain", o.attitude.gravity_gain_per_s, "the attitude filter's gravity gain k_P (1/s)")->capture_default_str();
   control::BalanceOptions bo;
   app.add_flag("--open-loop", open_loop, "without the balance stabiliser (default: with it, as the robot walks)");
   app.add_option("--dcm-gain", bo.dcm_gain_per_s, "its DCM gain k (1/s)")->capture_default_str();
@@ -131,23 +162,28 @@ int main(int argc, char** argv) {
         o.walking.foot_lateral_m, r.fell ? fmt::format("FELL at t = {:.2f} s ({})", r.fell_at_s, r.reason) : r.reason.empty() ? "did not fall" : r.reason,
         r.simulated_s, r.duration_s, r.wall_s, r.simulated_s / std::max(1e-9, r.wall_s), r.zmp_rms_m * 1e3, r.sensor_vs_contacts_rms_m * 1e3,
         r.max_tilt_rad * 57.2958,
-        r.fell ? "" : fmt::format("; pelvis {:.0f} mm from the plan's end, heading {:.1f} deg (planned {:.1f}); leg "
+        (r.fall_detected_at_s >= 0 ? fmt::format("; fall detected at t = {:.2f} s ({})", r.fall_detected_at_s, r.fall_detection)
+                                   : std::string("; no fall detected")) +
+        fmt::format("; IMU tilt {:.3f} deg rms from the truth (worst {:.2f})", r.tilt_error_rms_rad * 57.2958,
+                    r.tilt_error_max_rad * 57.2958) +
+        (r.fell ? "" : fmt::format("; pelvis {:.0f} mm from the plan's end, heading {:.1f} deg (planned {:.1f}); leg "
                                   "odometry off the truth by {:.1f} mm and {:.2f} deg after {} support changes",
                                   r.final_position_error_m * 1e3, r.final_yaw_rad * 57.2958, r.planned_yaw_rad * 57.2958,
                                   r.odometry_position_error_m * 1e3, r.odometry_yaw_error_rad * 57.2958,
-                                  r.odometry_support_changes));
+                                  r.odometry_support_changes)));
     std::cout << fmt::format("physics_walk: contact ZMP at least 15 mm inside the support polygon in {:.1f} % of the ticks on the feet\n",
                              100.0 * r.margin_15mm_share);
     if (!csv.empty()) {
       std::ofstream f(csv);
       if (!f) throw std::runtime_error("cannot write " + csv);
       f << "t_s,phase,zmp_ref_x,zmp_ref_y,zmp_x,zmp_y,zmp_contacts_x,zmp_contacts_y,com_ref_x,com_ref_y,com_ref_z,com_x,com_y,com_z,"
-           "fz_right_n,fz_left_n,support_margin_m,zmp_planned_x,zmp_planned_y,zmp_desired_x,zmp_desired_y\n";
+           "fz_right_n,fz_left_n,support_margin_m,zmp_planned_x,zmp_planned_y,zmp_desired_x,zmp_desired_y,tilt_deg,tilt_imu_deg\n";
       for (const auto& x : r.trace)
-        f << fmt::format("{:.3f},{},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f},{:.1f},{:.1f},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f}\n",
+        f << fmt::format("{:.3f},{},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f},{:.1f},{:.1f},{:.5f},{:.5f},{:.5f},{:.5f},{:.5f},{:.3f},{:.3f}\n",
                          x.t_s, static_cast<int>(x.phase), x.zmp_ref.x(), x.zmp_ref.y(), x.zmp_measured.x(), x.zmp_measured.y(),
                          x.zmp_contacts.x(), x.zmp_contacts.y(), x.com_ref.x(), x.com_ref.y(), x.com_ref.z(), x.com_true.x(),
-                         x.com_true.y(), x.com_true.z(), x.fz_right_n, x.fz_left_n, x.support_margin_m, x.zmp_planned.x(), x.zmp_planned.y(), x.zmp_desired.x(), x.zmp_desired.y());
+                         x.com_true.y(), x.com_true.z(), x.fz_right_n, x.fz_left_n, x.support_margin_m, x.zmp_planned.x(), x.zmp_planned.y(), x.zmp_desired.x(), x.zmp_desired.y(),
+                         x.tilt_rad * 57.2958, x.tilt_estimated_rad * 57.2958);
     }
     return r.fell ? 3 : 0;
   } catch (const std::exception& e) {

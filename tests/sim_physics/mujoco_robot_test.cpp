@@ -10,6 +10,8 @@
 
 #include <gtest/gtest.h>
 
+#include "vgrasp/control/safety_filter.hpp"
+
 namespace vgrasp::sim {
 namespace {
 
@@ -70,6 +72,62 @@ TEST(MujocoRobot, TheNeckTheArmAndTheGripperGoWhereTheyAreTold) {
   EXPECT_NEAR(s.gripper_opening_m, 0.03, 0.002);
   EXPECT_FALSE(robot.fallen());
   EXPECT_TRUE(s.standing_still);
+}
+
+TEST(MujocoRobot, ItsImuTellsTheSafetyLayerOfAFallInTimeForASafeStop) {
+  // Walking four steps through the safety layer, the robot is pushed 1200 N sideways for
+  // 0.1 s in its first step: it falls, with or without a safe stop (no stop saves a robot
+  // pushed that hard; 1000 N it still recovers from). The fall detector, on the IMU in
+  // RobotState, must see it coming while there is time to stop (no further steps, the
+  // behaviour told), and must not trip on the same steps unpushed.
+  const auto d = control::suralp_description();
+  struct Case {
+    const char* name;
+    bool push, safe_stop;
+  };
+  for (const Case c : {Case{"not pushed", false, true}, Case{"pushed, no safe stop", true, false},
+                       Case{"pushed, safe stop", true, true}}) {
+    SCOPED_TRACE(c.name);
+    MujocoRobot robot(d, options());
+    control::SafetyLimits limits;
+    if (!c.safe_stop) limits.fall.max_tilt_rad = limits.fall.onset_tilt_rad = 1.5;  // never trips
+    control::SafetyFilter safety(robot, d, limits);
+    auto tick = [&] {
+      robot.step(0.01);
+      const double t = robot.read().t_s;
+      safety.note_observation(t, Pose(Eigen::Translation3d(2.0, 0, 0.8)), {0.01, 0.01});  // a fresh pose: steps allowed
+      safety.check(t);
+    };
+    tick();
+    safety.command_steps({{0.10, INFINITY}, {0.10, INFINITY}, {0.10, INFINITY}, {0.10, INFINITY}});
+    ASSERT_EQ(robot.read().steps_queued, 4);
+    double detected_at = -1, fell_at = -1, max_tilt = 0;
+    while (robot.read().t_s < 20.0 && fell_at < 0 && !(robot.read().steps_done == 4 && robot.read().standing_still)) {
+      const double t = robot.read().t_s;
+      auto* f = robot.model().data()->xfrc_applied + 6 * robot.model().body("pelvis");
+      f[1] = c.push && t >= 1.6 && t < 1.7 ? 1200.0 : 0.0;
+      tick();
+      ASSERT_TRUE(robot.read().has_imu);
+      max_tilt = std::max(max_tilt, std::acos(std::clamp(robot.true_X_WB().linear()(2, 2), -1.0, 1.0)));
+      if (detected_at < 0 && !safety.fault().empty()) detected_at = robot.read().t_s;
+      if (robot.fallen()) fell_at = robot.read().t_s;
+    }
+    std::printf("%s: %s at %.2f s; fall detected at %.2f s (%s); largest tilt %.1f deg; %d steps done\n", c.name,
+                fell_at > 0 ? "fell" : "on its feet", fell_at, detected_at, safety.fault().c_str(), max_tilt * 57.2958,
+                static_cast<int>(robot.read().steps_done));
+    if (!c.push) {
+      EXPECT_LT(fell_at, 0.0);
+      EXPECT_TRUE(safety.fault().empty()) << safety.fault();
+      EXPECT_EQ(robot.read().steps_done, 4u);
+      continue;
+    }
+    EXPECT_GT(fell_at, 0.0) << "the push was meant to topple it";
+    if (!c.safe_stop) continue;
+    ASSERT_GT(detected_at, 1.6) << "not detected";
+    EXPECT_GT(fell_at - detected_at, 0.2) << "detected too late to stop";
+    EXPECT_EQ(robot.read().steps_queued, 0) << "no further steps";
+    EXPECT_EQ(safety.counters().falls, 1u);
+  }
 }
 
 }  // namespace

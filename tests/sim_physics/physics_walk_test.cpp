@@ -70,6 +70,11 @@ TEST(PhysicsWalk, SixSwingsStraightAndOnANinetyDegreeArcWithoutAFall) {
     EXPECT_EQ(r.odometry_support_changes, 6u);
     EXPECT_LT(r.odometry_position_error_m, 6 * 0.003);
     EXPECT_LT(r.odometry_yaw_error_rad, 6 * 0.1 * M_PI / 180);
+    // The IMU's attitude filter against the truth (measured 0.04-0.14 deg rms, worst 0.5),
+    // and no fall detected on a walk that does not fall.
+    EXPECT_LT(r.tilt_error_rms_rad, 0.3 * M_PI / 180);
+    EXPECT_LT(r.tilt_error_max_rad, 1.0 * M_PI / 180);
+    EXPECT_LT(r.fall_detected_at_s, 0.0) << r.fall_detection;
   }
 }
 
@@ -111,7 +116,24 @@ TEST(PhysicsWalk, PushedAtThePelvisWhileWalkingItStaysOnItsFeet) {
                 r.fell ? "FELL" : "on its feet", r.max_tilt_rad * 57.3, r.final_position_error_m * 1e3);
     EXPECT_FALSE(r.fell) << r.reason;
     EXPECT_LT(r.final_position_error_m, 0.03);
+    EXPECT_LT(r.fall_detected_at_s, 0.0) << "a push it recovers from is no fall: " << r.fall_detection;
   }
+}
+
+TEST(PhysicsWalk, APushThatTopplesItIsDetectedWellBeforeThePelvisIsDown) {
+  // 1000 N for 0.1 s sideways in single support (800 N it still recovers from, tilting 6
+  // degrees): the IMU's fall detector must fire while there is time for a safe stop.
+  const auto robot = control::suralp_description();
+  PhysicsWalkOptions o = robots_gait(robot);
+  o.swings = 6;
+  o.push_n = Vec3(0, 1000, 0);
+  o.push_at_s = 2.0;
+  const PhysicsWalkResult r = walk_under_physics(robot, o);
+  std::printf("pushed 1000 N sideways: %s at %.2f s; fall detected at %.2f s (%s)\n", r.fell ? "fell" : "on its feet",
+              r.fell_at_s, r.fall_detected_at_s, r.fall_detection.c_str());
+  ASSERT_TRUE(r.fell) << "the push was meant to topple it";
+  ASSERT_GE(r.fall_detected_at_s, o.push_at_s) << "not detected";
+  EXPECT_GT(r.fell_at_s - r.fall_detected_at_s, 0.3);
 }
 
 }  // namespace

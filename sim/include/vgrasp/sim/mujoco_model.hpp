@@ -42,6 +42,8 @@ class MujocoModel {
   Pose body_pose(int body) const;
   /// A sensor's values (its dimension).
   std::vector<double> sensor_values(int sensor) const;
+  /// A three-dimensional sensor's values (gyro, accelerometer, force, torque), not allocating.
+  Vec3 sensor_vec3(int sensor) const;
   double total_mass_kg() const;
   double time() const { return d_->time; }
 

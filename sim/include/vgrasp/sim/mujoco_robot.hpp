@@ -18,13 +18,17 @@
 //  * read(): the robot as it knows itself. X_WB is its leg odometry (control::LegOdometry:
 //    encoders, the gait's phase, the IMU's gyro), never the physics' truth, which true_X_WB()
 //    gives the judge and the report. The walking sample carries the generator's references
-//    and the ZMP from the ankle force/torque sensors, placed in W by the odometry.
+//    and the ZMP from the ankle force/torque sensors, placed in W by the odometry. The IMU
+//    (pelvis gyro and accelerometer) runs an attitude filter (control::AttitudeFilter) at
+//    every physics step; its gravity direction and the gyro go out as RobotState's IMU, for the
+//    safety layer's fall detector.
 #include <array>
 #include <deque>
 #include <memory>
 #include <optional>
 #include <vector>
 
+#include "vgrasp/control/attitude.hpp"
 #include "vgrasp/control/balance.hpp"
 #include "vgrasp/control/leg_odometry.hpp"
 #include "vgrasp/control/robot_model.hpp"
@@ -84,6 +88,8 @@ class MujocoRobot final : public control::RobotInterface {
   std::unique_ptr<MujocoModel> model_;
   JointServo servo_;
   control::LegOdometry odometry_;
+  control::AttitudeFilter attitude_;
+  Vec3 gyro_B_ = Vec3::Zero();
   control::RobotState state_;
   std::deque<control::StepCommand> queue_;
   std::unique_ptr<control::WalkingPatternGenerator> gen_;
@@ -95,7 +101,7 @@ class MujocoRobot final : public control::RobotInterface {
   control::WalkingReference ref_;
   std::unique_ptr<LegPostures> legs_;
   std::optional<control::BalanceStabiliser> stabiliser_;
-  int root_ = -1, pelvis_ = -1, gyro_ = -1, force_[2] = {-1, -1}, torque_[2] = {-1, -1}, sole_[2] = {-1, -1};
+  int root_ = -1, pelvis_ = -1, gyro_ = -1, accel_ = -1, force_[2] = {-1, -1}, torque_[2] = {-1, -1}, sole_[2] = {-1, -1};
   std::vector<int> neck_, arm_, leg_right_, leg_left_;
   int finger_ = -1, finger_b_ = -1, camera_site_ = -1, gripper_site_ = -1, box_ = -1;
   /// The servo's axes, looked up once: neck (2), right arm (6), right and left leg (6 each), hand.

@@ -5,7 +5,11 @@
 // distribution of the description — the baseline a balance stabiliser has to beat.
 // Measured: whether and when it falls (pelvis below 0.45 m or tilted beyond 30 deg), the
 // ZMP from the ankle force/torque sensors against the generator's reference, and where the
-// pelvis ends up against the plan.
+// pelvis ends up against the plan. The robot's IMU runs its attitude filter and fall
+// detector (control::AttitudeFilter at every physics step, control::FallDetector at the
+// control tick) along, for their figures: the
+// filter's tilt against the truth, and when a fall was detected against when it happened
+// (the plan goes on after a detection: no safe stop here, so a false alarm shows as one).
 #include <array>
 #include <cstdint>
 #include <memory>
@@ -14,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "vgrasp/control/attitude.hpp"
 #include "vgrasp/control/balance.hpp"
 #include "vgrasp/control/robot_description.hpp"
 #include "vgrasp/control/walking.hpp"
@@ -38,6 +43,8 @@ struct PhysicsWalkOptions {
   /// The balance stabiliser (control::BalanceStabiliser) on the sensors, the encoders and the
   /// leg odometry; std::nullopt: open loop.
   std::optional<control::BalanceOptions> balance;
+  control::AttitudeOptions attitude;
+  control::FallDetectorOptions fall;
 };
 
 /// One control tick of a walk, for plots (Fig. 3.10's layout) and for the targets' checks.
@@ -55,6 +62,8 @@ struct PhysicsWalkSample {
   /// (the soles in contact; negative outside).
   double support_margin_m = 0.0;
   control::SupportPhase phase = control::SupportPhase::kDouble;
+  double tilt_rad = 0.0;            ///< the pelvis's tilt (truth)
+  double tilt_estimated_rad = 0.0;  ///< the attitude filter's
 };
 
 struct PhysicsWalkResult {
@@ -77,6 +86,11 @@ struct PhysicsWalkResult {
   /// simulator's truth at the end of the plan, and its support changes.
   double odometry_position_error_m = 0.0, odometry_yaw_error_rad = 0.0;
   std::uint64_t odometry_support_changes = 0;
+  /// The attitude filter's tilt against the truth (rms and worst over the walk, until a fall),
+  /// and when the fall detector fired (< 0: never).
+  double tilt_error_rms_rad = 0.0, tilt_error_max_rad = 0.0;
+  double fall_detected_at_s = -1.0;
+  std::string fall_detection;  ///< the detector's reason
   std::string reason;               ///< why it fell, or an IK failure
   std::vector<PhysicsWalkSample> trace;  ///< one per control tick
 };
