@@ -105,6 +105,52 @@ int run_mixed(const control::RobotDescription& robot, const sim::PhysicsWalkOpti
   return 0;  // the falls are the measurement, not an error
 }
 
+// Pushes at the pelvis while walking the given plan: 600-1500 N for 0.1 s, forward,
+// backward and to either side, at six instants 0.3 s apart from 1.6 s: which fall, and
+// whether and how early the fall detector saw them coming.
+int run_push_sweep(const control::RobotDescription& robot, const sim::PhysicsWalkOptions& base) {
+  int runs = 0, falls = 0, missed = 0, alarms_upright = 0;
+  std::vector<double> lead_s;
+  double upright_max_tilt = 0;
+  for (const double force : {600.0, 800.0, 1000.0, 1200.0, 1500.0})
+    for (int k = 0; k < 6; ++k)
+      for (const Vec3& dir : {Vec3(1, 0, 0), Vec3(-1, 0, 0), Vec3(0, 1, 0), Vec3(0, -1, 0)}) {
+        sim::PhysicsWalkOptions o = base;
+        o.push_n = force * dir;
+        o.push_at_s = 1.6 + 0.3 * k;
+        const auto r = sim::walk_under_physics(robot, o);
+        ++runs;
+        const std::string args = fmt::format("--push {:.0f} {:.0f} --push-at {:.1f}", o.push_n.x(), o.push_n.y(), o.push_at_s);
+        if (r.fell) {
+          ++falls;
+          if (r.fall_detected_at_s < 0) {
+            ++missed;
+            std::cout << "physics_walk: FELL, not detected: build/sim/physics_walk " << args << "\n";
+          } else {
+            lead_s.push_back(r.fell_at_s - r.fall_detected_at_s);
+          }
+        } else {
+          upright_max_tilt = std::max(upright_max_tilt, r.max_tilt_rad);
+          if (r.fall_detected_at_s >= 0) {
+            ++alarms_upright;
+            std::cout << fmt::format("physics_walk: fall detected but it did not fall (pelvis tilted up to {:.1f} deg, ended {:.0f} mm "
+                                     "off the plan): build/sim/physics_walk {}\n",
+                                     r.max_tilt_rad * 57.2958, r.final_position_error_m * 1e3, args);
+          }
+        }
+      }
+  std::sort(lead_s.begin(), lead_s.end());
+  std::cout << fmt::format(
+      "physics_walk: {} pushes of 600-1500 N for 0.1 s while walking: {} falls, {} of them detected{}; {} detections on the {} "
+      "that stayed on their feet (their largest pelvis tilt {:.1f} deg)\n",
+      runs, falls, falls - missed,
+      lead_s.empty() ? std::string()
+                     : fmt::format(" {:.2f}-{:.2f} s before the pelvis was down or past 30 deg (median {:.2f} s)", lead_s.front(),
+                                   lead_s.back(), lead_s[lead_s.size() / 2]),
+      alarms_upright, runs - falls, upright_max_tilt * 57.2958);
+  return 0;  // the falls are the measurement
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -141,6 +187,9 @@ int main(int argc, char** argv) {
                  "speeds, each from standing to standing) until this many swings, and count the falls")
       ->check(CLI::Range(0, 1000000));
   app.add_option("--seed", seed, "of --mixed-swings")->capture_default_str();
+  bool push_sweep = false;
+  app.add_flag("--push-sweep", push_sweep,
+               "push the walking plan 600-1500 N for 0.1 s in four directions at six instants: falls and the fall detector's lead");
   std::string csv;
   app.add_option("--csv", csv, "write one line per control tick (references, measured ZMP, CoM, forces, margin) to FILE");
   CLI11_PARSE(app, argc, argv);
@@ -153,6 +202,7 @@ int main(int argc, char** argv) {
     o.walking.com_height_m = robot.com_height_m;
     o.walking.gravity_m_s2 = robot.gravity_m_s2;
     if (mixed > 0) return run_mixed(robot, o, mixed, seed);
+    if (push_sweep) return run_push_sweep(robot, o);
     const auto r = sim::walk_under_physics(robot, o);
     std::cout << fmt::format(
         "physics_walk: {} generator, {} swings of {:.2f} m, T = {:.2f} s, tau = {:.2f} s, A = {:.2f} m: {}; "
