@@ -158,12 +158,20 @@ void Behaviour::command_steps(const std::vector<StepCommand>& steps, const std::
   }
 }
 
-void Behaviour::on_observation(const Observation& obs) {
+bool Behaviour::on_observation(const Observation& obs) {
   // The camera where it was when the frame was captured, not where it is now.
   history_.record(robot_.read());
   const RobotState rs = history_.at(obs.t_s);
   const Pose X_BO = control::object_in_pelvis(desc_, rs.q_neck[0], rs.q_neck[1], obs.X_CO);
   const Pose X_WO = rs.X_WB * X_BO;
+  const Vec3 c_W = (rs.X_WB * control::camera_in_pelvis(desc_, rs.q_neck[0], rs.q_neck[1])).translation();
+  // A red square found to be another size than the marker: ignored wherever it appears from
+  // here (its estimate at the marker's size, c + k (p_true - c)).
+  for (const StaticScaleFit& d : decoys_)
+    if ((X_WO.translation() - apparent_position(d, c_W)).norm() < cfg_.behaviour.jump_gate_m) {
+      ++decoy_observations_;
+      return false;
+    }
   if (state_ == BehaviourState::kWaitTarget && cfg_.search.survey && survey_leg_ < 3) {
     // Surveying: every sighting is a candidate; the nearest (largest in the image) wins.
     const double range = obs.X_CO.translation().norm();
@@ -177,33 +185,78 @@ void Behaviour::on_observation(const Observation& obs) {
       survey_since_ = t_;
       log::info("behaviour: first sighting at {:.2f} m: survey the tilt range before committing", range);
     }
-    return;
+    return false;
   }
   // Turning back to the nearest sighting: only what is seen from (nearly) there counts —
   // the neck angles, not a world pose, because the neck moved between capture and arrival.
   if (state_ == BehaviourState::kWaitTarget && survey_leg_ == 3 &&
       (rs.q_neck - survey_best_q_neck_).cwiseAbs().maxCoeff() > control::deg2rad(3.0))
-    return;
+    return false;
   // Jump gate: the box does not move by itself; a marker far from the estimate is another
   // red object (or a wrong pose) unless nothing else has been seen for jump_reset_s — and,
   // once the robot walks towards the estimate, always (unless jump_reset_after_walking).
   const bool may_reset = obs.t_s - last_obs_t_ >= cfg_.behaviour.jump_reset_s &&
                          (steps_commanded_ == 0 || cfg_.behaviour.jump_reset_after_walking);
-  if (X_WO_ && (X_WO.translation() - X_WO_->translation()).norm() > cfg_.behaviour.jump_gate_m && !may_reset) {
+  const bool jump = X_WO_ && (X_WO.translation() - X_WO_->translation()).norm() > cfg_.behaviour.jump_gate_m;
+  if (jump && !may_reset) {
     if (jumps_rejected_++ == 0)
       log::warn("behaviour: observation {:.2f} m from the marker estimate ignored (jump gate {:.2f} m; counted, logged once)",
                 (X_WO.translation() - X_WO_->translation()).norm(), cfg_.behaviour.jump_gate_m);
-    return;
+    return false;
+  }
+  if (jump || !X_WO_) {  // a new target: its scale is checked from here
+    scale_c_W_.clear();
+    scale_p_W_.clear();
   }
   X_BO_last_ = X_BO;
   X_WO_ = X_WO;
   last_obs_t_ = obs.t_s;
   ++obs_count_;
+  const bool approaching = state_ == BehaviourState::kWaitTarget || state_ == BehaviourState::kTrack ||
+                           state_ == BehaviourState::kApproach || state_ == BehaviourState::kSearch;
+  if (approaching && (scale_c_W_.empty() || (c_W - scale_c_W_.back()).norm() >= 0.02) && scale_c_W_.size() < 1000) {
+    scale_c_W_.push_back(c_W);
+    scale_p_W_.push_back(X_WO.translation());
+    if (reject_if_decoy(rs)) return false;
+  }
   // Observations while standing settled feed the walking/grasp decision (single-step mode).
   if (state_ == BehaviourState::kApproach && rs.standing_still && standing_since_ >= 0 &&
       obs.t_s - standing_since_ >= cfg_.behaviour.settle_s &&
       averaging_.size() < static_cast<std::size_t>(cfg_.behaviour.observations_per_decision))
     averaging_.push_back(X_BO_last_);
+  return true;
+}
+
+bool Behaviour::reject_if_decoy(const RobotState& rs_capture) {
+  const double tol = cfg_.behaviour.scale_tolerance;
+  if (!(tol > 0) || scale_c_W_.size() < 8) return false;
+  const StaticScaleFit fit = fit_static_scale(scale_c_W_, scale_p_W_);
+  if (fit.spread_m < cfg_.behaviour.scale_min_spread_m) return false;
+  const double off = std::abs(fit.scale - 1.0);
+  if (off <= tol || off <= 3.0 * fit.scale_sigma) return false;
+  decoys_.push_back(fit);
+  const std::string why = fmt::format(
+      "the target is not the marker: against the robot's own motion its estimates fit a square {:.2f} times the marker's "
+      "size (k = {:.2f} +- {:.2f} over {} views, the camera moving {:.2f} m rms; it {} as the robot approaches), really at "
+      "({:.2f}, {:.2f}, {:.2f}) m; ignored from now on, looking for the marker",
+      1.0 / fit.scale, fit.scale, fit.scale_sigma, fit.samples, fit.spread_m, fit.scale > 1 ? "recedes" : "comes nearer",
+      fit.p_true.x(), fit.p_true.y(), fit.p_true.z());
+  log::warn("behaviour: {}", why);
+  if (log_) log_->write(merged("decoy", json{{"scale", fit.scale}, {"scale_sigma", fit.scale_sigma}, {"views", fit.samples},
+                                            {"camera_spread_m", fit.spread_m}, {"p_W_true", vec(fit.p_true)}}));
+  if (!robot_.read().standing_still || rs_capture.steps_queued > 0) {
+    robot_.stop_walking();
+    if (log_) log_->write(merged("command", json{{"command", "stop_walking"}, {"why", "decoy"}}));
+  }
+  X_WO_.reset();
+  obs_count_ = 0;
+  averaging_.clear();
+  scale_c_W_.clear();
+  scale_p_W_.clear();
+  survey_leg_ = 0;
+  survey_observations_ = 0;
+  set_state(BehaviourState::kWaitTarget, why);
+  return true;
 }
 
 void Behaviour::tick(double t_s) {
@@ -231,6 +284,13 @@ void Behaviour::tick(double t_s) {
 
   switch (state_) {
     case BehaviourState::kWaitTarget:
+      // Waiting again after a decoy: the search is bounded as a lost target's is.
+      if (!decoys_.empty() && !fresh && (survey_leg_ == 0 || survey_leg_ >= 4) && t_ - state_since_ > cfg_.search.timeout_s) {
+        set_state(BehaviourState::kLost, fmt::format("marker not found within search.timeout_s = {:.1f} s after ignoring {} "
+                                                     "red square(s) of another size",
+                                                     cfg_.search.timeout_s, decoys_.size()));
+        break;
+      }
       if (survey_leg_ >= 1 && survey_leg_ <= 3) {
         survey_tick(rs, dt);
         if (survey_leg_ < 4 || !fresh) break;
@@ -327,9 +387,7 @@ void observe(Behaviour& behaviour, control::SafetyFilter& safety, const control:
   // tracker keeps consistent from frame to frame; the safety layer stops the walk if the
   // pose hops between the two (apparent rotation of a static object).
   const Observation& obs = observation;
-  const auto rejected_before = behaviour.jumps_rejected();
-  behaviour.on_observation(obs);
-  if (behaviour.jumps_rejected() != rejected_before) return;
+  if (!behaviour.on_observation(obs)) return;
   const Pose X_WO = in_world(obs.X_CO);
   safety.note_observation(obs.t_s, X_WO, sigma);
 }

@@ -229,6 +229,8 @@ ClientConfig parse_client_config(const std::string& yaml_text, const std::string
       {"jump_gate_m", [&](N n, K k) { c.behaviour.jump_gate_m = p.positive(n, k); }},
       {"jump_reset_s", [&](N n, K k) { c.behaviour.jump_reset_s = p.positive(n, k); }},
       {"jump_reset_after_walking", [&](N n, K k) { c.behaviour.jump_reset_after_walking = p.boolean(n, k); }},
+      {"scale_min_spread_m", [&](N n, K k) { c.behaviour.scale_min_spread_m = p.positive(n, k); }},
+      {"scale_tolerance", [&](N n, K k) { c.behaviour.scale_tolerance = p.non_negative(n, k); }},
   };
   Readers safety{
       {"joint_margin_deg", [&](N n, K k) { c.safety.joint_margin_rad = control::deg2rad(p.non_negative(n, k)); }},

@@ -44,6 +44,9 @@ struct FakeVision {
   double noise_m = 0.0, noise_rad = 0.0;
   double max_range_m = 2.0;
   bool blind = false;
+  /// The square seen is 1 / scale of the marker's size: its pose estimate at the marker's
+  /// size lies scale times as far along the ray (a smaller red square taken for the marker).
+  double scale = 1.0;
   std::mt19937 rng{42};
   std::uint64_t seq = 0;
   /// The observation the camera would report now, if it sees the marker.
@@ -60,6 +63,7 @@ struct FakeVision {
       X_CO.translation() += noise_m * Vec3(n(rng), n(rng), n(rng));
       X_CO.linear() = X_CO.linear() * rotation_exp(noise_rad * Vec3(n(rng), n(rng), n(rng)));
     }
+    X_CO.translation() *= scale;
     return Observation{rs.t_s, X_CO, ++seq};
   }
 };
@@ -421,6 +425,41 @@ TEST(Behaviour, AFaultBelowEndsItFailedAndItCommandsNothingMore) {
     b.tick(sim.robot->read().t_s);
   }
   EXPECT_EQ(faulting.commands_after_fault, 0);
+}
+
+TEST(Behaviour, ASmallerRedSquareTakenForTheMarkerIsFoundByItsSizeAndIgnored) {
+  // Only a square 0.65 of the marker's side in view, 1.0 m away (it looks 1.54 m away):
+  // walking towards it, its estimates recede; the scale check stops the walk, drops it and
+  // ignores it from then on. The marker itself (scale 1) never trips the check.
+  for (const double scale : {1.0 / 0.65, 1.0}) {
+    SCOPED_TRACE(scale);
+    Sim sim;
+    sim.vision.scale = scale;
+    sim.vision.max_range_m = 3.0;
+    sim.start(box_at(1.0, 10.0, kTableZ), deg2rad(10.0));
+    int steps_at_detection = -1;
+    sim.run(120.0, [&](double) {
+      if (steps_at_detection < 0 && sim.behaviour->decoys_found() > 0) steps_at_detection = sim.behaviour->steps_commanded();
+    });
+    if (scale == 1.0) {
+      EXPECT_EQ(sim.behaviour->decoys_found(), 0);
+      EXPECT_EQ(sim.behaviour->state(), BehaviourState::kDone) << sim.behaviour->reason();
+      continue;
+    }
+    ASSERT_EQ(sim.behaviour->decoys_found(), 1) << sim.behaviour->reason();
+    // Nothing else in view: LOST after the search's timeout, not waiting for ever.
+    EXPECT_EQ(sim.behaviour->state(), BehaviourState::kLost) << sim.behaviour->reason();
+    EXPECT_FALSE(sim.behaviour->gripper_closed_commanded());
+    EXPECT_GT(sim.behaviour->decoy_observations(), 0u) << "seen again, ignored";
+    EXPECT_EQ(sim.behaviour->steps_commanded(), steps_at_detection) << "no step towards it after";
+    bool logged = false;
+    for (const auto& j : sim.log_lines())
+      if (j.value("type", "") == "decoy") {
+        logged = true;
+        EXPECT_NEAR(j["scale"].get<double>(), scale, 0.1);
+      }
+    EXPECT_TRUE(logged);
+  }
 }
 
 TEST(Behaviour, GripperNeverClosesWhenTheArmDoesNotReachTheVerifiedGrasp) {

@@ -219,6 +219,10 @@ int main(int argc, char** argv) {
                     {"observations_delivered", d.camera.observations_delivered},
                     {"observations_dropped", d.camera.observations_dropped},
                     {"mean_delay_s", d.camera.mean_delay_s},
+                    {"decoys_found", d.camera.decoys_found},
+                    {"odometry_error_m", d.camera.outcome.odometry_error_m},
+                    {"odometry_yaw_error_deg", control::rad2deg(d.camera.outcome.odometry_yaw_error_rad)},
+                    {"odometry_drift_per_step_m", d.camera.outcome.odometry_drift_per_step_m},
                     {"wall_s", d.camera.wall_time_s}}
                    .dump()
             << "\n";
@@ -234,8 +238,9 @@ int main(int argc, char** argv) {
             << "\n";
     for (auto md : modes) {
       std::uint64_t feasible = 0, ok = 0, infeasible = 0, clean = 0, false_claims = 0, falls = 0, drops = 0;
+      int decoys = 0, decoy_trials = 0, decoy_trials_grasped = 0;
       std::map<std::string, int> counts, infeasible_counts;
-      std::vector<double> t_grasp, steps;
+      std::vector<double> t_grasp, steps, odo_err, odo_yaw, odo_step;
       double sim_s = 0, wall_s = 0;
       for (const auto& d : done) {
         if (d.job.mode != md) continue;
@@ -246,6 +251,14 @@ int main(int argc, char** argv) {
         if (c.behaviour_claimed_grasp && !c.outcome.success()) ++false_claims;
         falls += c.outcome.kind == sim::OutcomeKind::kFell;
         drops += c.outcome.kind == sim::OutcomeKind::kDropped;
+        decoys += c.decoys_found;
+        decoy_trials += c.decoys_found > 0;
+        decoy_trials_grasped += c.decoys_found > 0 && c.outcome.success();
+        if (c.outcome.odometry_error_m >= 0 && c.outcome.steps > 0) {
+          odo_err.push_back(c.outcome.odometry_error_m);
+          odo_yaw.push_back(c.outcome.odometry_yaw_error_rad);
+          odo_step.push_back(c.outcome.odometry_drift_per_step_m);
+        }
         if (c.outcome.success()) {
           t_grasp.push_back(c.outcome.t_s);
           steps.push_back(static_cast<double>(c.outcome.steps));
@@ -267,6 +280,16 @@ int main(int argc, char** argv) {
               << "  infeasible placements: " << infeasible << ", ended cleanly (unreachable/lost): " << clean << "\n"
               << "  grasps claimed by the behaviour but not judged: " << false_claims << "\n"
               << "  falls: " << falls << ", boxes dropped: " << drops << "\n"
+              << "  targets found not to be the marker by their size (the scale check): " << decoys << " in " << decoy_trials
+              << " trials, " << decoy_trials_grasped << " of those grasped after\n"
+              << (odo_err.empty()
+                      ? std::string()
+                      : fmt::format("  odometry against the truth at the end: median {:.1f} mm and {:.2f} deg, worst {:.1f} mm "
+                                    "and {:.2f} deg; the most one step added: median {:.1f} mm, worst {:.1f} mm\n",
+                                    1e3 * median(odo_err), control::rad2deg(median(odo_yaw)),
+                                    1e3 * *std::max_element(odo_err.begin(), odo_err.end()),
+                                    control::rad2deg(*std::max_element(odo_yaw.begin(), odo_yaw.end())),
+                                    1e3 * median(odo_step), 1e3 * *std::max_element(odo_step.begin(), odo_step.end())))
               << "  median time to grasp " << std::setprecision(1) << median(t_grasp) << " s, median steps "
               << std::setprecision(0) << median(steps) << "\n"
               << "  fast mode: " << std::setprecision(1) << sim_s << " s simulated in " << wall_s << " s of run time = "
@@ -298,6 +321,8 @@ int main(int argc, char** argv) {
                                                {"false_grasp_claims", false_claims},
                                                {"falls", falls},
                                                {"dropped", drops},
+                                               {"decoys_found", decoys},
+                                               {"median_odometry_error_m", odo_err.empty() ? -1.0 : median(odo_err)},
                                                {"median_time_to_grasp_s", median(t_grasp)},
                                                {"median_steps", median(steps)},
                                                {"realtime_factor", wall_s > 0 ? sim_s / wall_s : 0},

@@ -121,6 +121,7 @@ TrialResult run_trial(const control::RobotDescription& description, const TrialS
   r.mean_delay_s = r.observations_delivered ? delay_sum_s / static_cast<double>(r.observations_delivered) : 0.0;
   r.outcome = *world.outcome();
   r.final_state = control_client::to_string(behaviour.state());
+  r.decoys_found = behaviour.decoys_found();
   r.behaviour_claimed_grasp = behaviour.state() == control_client::BehaviourState::kDone;
   r.sim_time_s = world.time();
   r.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();

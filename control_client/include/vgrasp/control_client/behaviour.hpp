@@ -10,8 +10,13 @@
 //   where it was when the marker is seen again;  LOST after search.timeout_s, except when lost
 //   within two steps of the stand point with no grasp by the last estimate: UNREACHABLE;
 //   FAILED when an arm/gripper motion does not complete or the grasp cannot be verified.
-// Found with the simulator (issue 5): observations far from the estimate are ignored (jump
-// gate, reset after behaviour.jump_reset_s), the stand point is planned along the line
+// Found with the simulator: observations far from the estimate are ignored (jump
+// gate, reset after behaviour.jump_reset_s); a target whose estimates recede as the robot
+// approaches is a smaller red square taken for the marker (geometry/static_scale.hpp: its
+// position estimates, against the camera's own motion, fit a scale k; |k - 1| beyond
+// behaviour.scale_tolerance after behaviour.scale_min_spread_m of camera motion): the walk
+// stops, the estimate is dropped, that object is ignored from then on (where the fit says it
+// appears from each camera position) and the behaviour waits for the marker; the stand point is planned along the line
 // of sight while far, no step ends in front of the box nearer than walk.min_face_distance_m
 // (the table), a grasp needs the arm clear of the table top on a straight approach, and
 // flapping between APPROACH and SEARCH without a step for search.timeout_s ends the run.
@@ -31,6 +36,8 @@
 #include <vector>
 
 #include <nlohmann/json.hpp>
+
+#include "vgrasp/geometry/static_scale.hpp"
 
 #include "vgrasp/control/safety_filter.hpp"
 #include "vgrasp/control/state_history.hpp"
@@ -91,7 +98,9 @@ class Behaviour {
   /// Taken with the robot as it was at the observation's capture time (the states the
   /// behaviour has seen, interpolated), so the latency between capture and arrival does
   /// not turn the neck's or the pelvis's motion into the object's.
-  void on_observation(const Observation& obs);
+  /// Returns whether the observation was taken as the target's (false: ignored by the jump
+  /// gate, as a known decoy, or as the one that revealed a decoy).
+  bool on_observation(const Observation& obs);
   /// The robot at `t_s` as the behaviour saw it (RobotStateHistory); the robot now when
   /// it has seen nothing yet.
   RobotState state_at(double t_s) const { return history_.empty() ? robot_.read() : history_.at(t_s); }
@@ -118,6 +127,10 @@ class Behaviour {
   int steps_commanded() const { return steps_commanded_; }
   /// Observations ignored by the jump gate (behaviour.jump_gate_m).
   std::uint64_t jumps_rejected() const { return jumps_rejected_; }
+  /// Targets found to be another size than the marker (behaviour.scale_tolerance), and the
+  /// observations of them ignored since.
+  int decoys_found() const { return static_cast<int>(decoys_.size()); }
+  std::uint64_t decoy_observations() const { return decoy_observations_; }
   bool gripper_closed_commanded() const { return closed_commanded_; }
   const std::optional<control::GraspDecision>& last_decision() const { return decision_; }
   /// Latest estimate of the marker in the world frame (odometry W), when seen.
@@ -186,6 +199,13 @@ class Behaviour {
   std::uint64_t obs_count_ = 0;
   std::uint64_t jumps_rejected_ = 0;
   std::optional<Pose> X_WO_;          ///< from the newest observation
+  /// The current target's camera centres and position estimates (W), 2 cm of camera motion
+  /// apart, for the scale check; the decoys it found.
+  std::vector<Vec3> scale_c_W_, scale_p_W_;
+  std::vector<StaticScaleFit> decoys_;
+  std::uint64_t decoy_observations_ = 0;
+  /// Whether the scale check finds the current target another size; then drops it.
+  bool reject_if_decoy(const RobotState& rs_capture);
   Pose X_BO_last_ = Pose::Identity(); ///< newest observation in the pelvis frame at capture
 
   // Approach bookkeeping.

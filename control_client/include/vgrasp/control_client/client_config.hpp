@@ -105,6 +105,12 @@ struct BehaviourConfig {
   /// recovers (200 trials on seed 1: 185 instead of 192 per mode). Measured in
   /// docs/simulator.md.
   bool jump_reset_after_walking = true;
+  /// The scale check (geometry/static_scale.hpp): once the camera has moved this much (rms
+  /// of its positions) while seeing the current target...
+  double scale_min_spread_m = 0.12;
+  /// ...a target whose estimates fit a scale k with |k - 1| above this (and above 3 sigma)
+  /// is not the marker (the red decoys are 0.25-0.65 of its side: k = 1.5-4); 0 disables.
+  double scale_tolerance = 0.25;
 };
 
 struct ClientConfig {

@@ -50,6 +50,7 @@ struct TrialResult {
   std::uint64_t frames = 0, frames_found = 0;
   std::uint64_t observations_delivered = 0, observations_dropped = 0;  ///< usable ones, through the latency
   double mean_delay_s = 0.0;                                            ///< capture → delivery, of those delivered
+  int decoys_found = 0;  ///< targets the behaviour's scale check found not to be the marker
 };
 
 /// Runs until the judge decides (the behaviour's final state, a collision, or the world's
