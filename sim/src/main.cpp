@@ -161,6 +161,10 @@ int main(int argc, char** argv) {
                             {"steps", out.steps},
                             {"grasp_error_m", out.grasp_error_m},
                             {"final_distance_m", out.final_distance_m},
+                            {"odometry_error_m", out.odometry_error_m},  // -1 for the kinematic robot (exact)
+                            {"odometry_yaw_error_rad", out.odometry_yaw_error_rad},
+                            {"odometry_drift_per_step_m", out.odometry_drift_per_step_m},
+                            {"odometry_yaw_drift_per_step_rad", out.odometry_yaw_drift_per_step_rad},
                             {"placement",
                              {{"distance_m", world.placement.distance_m},
                               {"bearing_deg", bearing_deg},

@@ -267,6 +267,13 @@ void World::decide(OutcomeKind kind, const std::string& detail) {
   o.grasp_error_m = close_error_m_;
   const Vec3 d = X_WK0_.translation() - (physics_ ? physics_->true_X_WB() : robot_.read().X_WB).translation();
   o.final_distance_m = std::hypot(d.x(), d.y());
+  if (physics_) {
+    const auto [e, yaw] = odometry_error();
+    o.odometry_error_m = e.norm();
+    o.odometry_yaw_error_rad = std::abs(yaw);
+    o.odometry_drift_per_step_m = odometry_drift_max_m_;
+    o.odometry_yaw_drift_per_step_rad = odometry_yaw_drift_max_rad_;
+  }
   outcome_ = o;
   event("outcome", std::string(to_string(kind)) + ": " + detail);
 }
@@ -292,11 +299,29 @@ void World::judge_physics_done() {
     decide(OutcomeKind::kNeverReached, "the box is held but lifted only " + num(box_lift_m() * 100, 1) + " cm");
 }
 
+std::pair<Vec2, double> World::odometry_error() const {
+  const Pose X_est = physics_->read().X_WB, X_true = physics_->true_X_WB();
+  const Vec2 e = (X_est.translation() - X_true.translation()).head<2>();
+  const double yaw_est = std::atan2(X_est.linear()(1, 0), X_est.linear()(0, 0));
+  const double yaw_true = std::atan2(X_true.linear()(1, 0), X_true.linear()(0, 0));
+  return {e, std::remainder(yaw_est - yaw_true, 2 * M_PI)};
+}
+
 void World::judge_physics() {
   const auto rs = physics_->read();
-  if (rs.steps_done != last_steps_done_)
+  if (rs.steps_done != last_steps_done_) {
+    // The odometry's error against the truth, and how much this step added to it.
+    const auto [e, yaw] = odometry_error();
+    const double drift = (e - odometry_error_at_step_).norm(), yaw_drift = std::abs(yaw - odometry_yaw_error_at_step_);
+    odometry_drift_max_m_ = std::max(odometry_drift_max_m_, drift);
+    odometry_yaw_drift_max_rad_ = std::max(odometry_yaw_drift_max_rad_, yaw_drift);
+    odometry_error_at_step_ = e;
+    odometry_yaw_error_at_step_ = yaw;
     event("step_done", "step " + std::to_string(rs.steps_done) + " pelvis (its odometry) at " +
-                           num(rs.X_WB.translation().x()) + ", " + num(rs.X_WB.translation().y()) + " m");
+                           num(rs.X_WB.translation().x()) + ", " + num(rs.X_WB.translation().y()) + " m; odometry " +
+                           num(e.norm() * 1000, 1) + " mm and " + num(yaw * 180 / M_PI, 2) + " deg off the truth (this step " +
+                           num(drift * 1000, 1) + " mm, " + num(yaw_drift * 180 / M_PI, 2) + " deg)");
+  }
   last_steps_done_ = rs.steps_done;
   const Pose X_WK_now = X_WK();
   scene_.X_OE = X_WO().inverse() * X_WO0_;

@@ -42,6 +42,7 @@
 #include <optional>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <opencv2/core.hpp>
@@ -62,6 +63,11 @@ struct Outcome {
   std::uint64_t steps = 0;
   double grasp_error_m = -1.0;       ///< gripper point vs box centre when the fingers closed (-1: never)
   double final_distance_m = 0.0;     ///< horizontal pelvis-to-box distance at the end
+  /// Under physics: the robot's odometry (RobotState::X_WB) against the truth when decided —
+  /// horizontal position and heading — and the largest growth of that error over one step
+  /// (-1: kinematic, the odometry is the truth).
+  double odometry_error_m = -1.0, odometry_yaw_error_rad = -1.0;
+  double odometry_drift_per_step_m = -1.0, odometry_yaw_drift_per_step_rad = -1.0;
   bool success() const { return kind == OutcomeKind::kGrasped; }
 };
 
@@ -183,6 +189,8 @@ class World {
 
  private:
   void judge(double dt);
+  /// Physics: the odometry's horizontal position error (estimate - truth, W) and heading error (rad).
+  std::pair<Vec2, double> odometry_error() const;
   void decide(OutcomeKind kind, const std::string& detail);
   void event(const std::string& kind, const std::string& detail);
   double contact_opening(const control::RobotState& rs);
@@ -204,6 +212,10 @@ class World {
   Pose X_GK_ = Pose::Identity();   ///< box in the gripper while held
   double close_error_m_ = -1.0;
   std::uint64_t last_steps_done_ = 0;
+  /// Physics: the odometry's error (position in W, heading) at the last step's end, and the
+  /// largest growth over one step so far.
+  Vec2 odometry_error_at_step_ = Vec2::Zero();
+  double odometry_yaw_error_at_step_ = 0.0, odometry_drift_max_m_ = 0.0, odometry_yaw_drift_max_rad_ = 0.0;
   bool was_stepping_ = false;
   double next_frame_t_ = 0.0;
   std::uint64_t frame_sequence_ = 0;
