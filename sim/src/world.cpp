@@ -203,7 +203,7 @@ double World::contact_opening(const control::RobotState& rs) {
   return config_.box_width_m / std::max(across, 0.9);
 }
 
-std::optional<std::string> World::arm_collision(const control::RobotState& rs) const {
+std::optional<std::string> World::arm_collision(const control::RobotState& rs, bool gripper) const {
   control::ChainFrames f;
   control::chain_frames(description_.right_arm, rs.q_arm, f);
   std::vector<Vec3> pts;
@@ -234,6 +234,7 @@ std::optional<std::string> World::arm_collision(const control::RobotState& rs) c
       }
     }
   }
+  if (!gripper) return std::nullopt;
   // The gripper: its point may be inside the box only with the fingers open around it.
   if (!attached_ && point_in_box(X_KW, p_W_tool, -0.005)) {
     const Pose X_KG = X_KW * (rs.X_WB * f.X_BT);
@@ -345,7 +346,12 @@ void World::judge_physics() {
   if (done_reported_) judge_physics_done();
   if (outcome_) return;
   if (physics_->fallen()) return decide(OutcomeKind::kFell, "the robot fell (pelvis tilted or below 0.45 m)");
-  judge_body_and_time(physics_->true_X_WB().translation(), rs.t_s);
+  // The arm's links (MuJoCo does not collide them) judged as the kinematic world judges them,
+  // on the true pelvis and the encoders; the fingers and the box are physics.
+  control::RobotState truth = rs;
+  truth.X_WB = physics_->true_X_WB();
+  if (const auto hit = arm_collision(truth, /*gripper=*/false)) return decide(OutcomeKind::kCollision, *hit);
+  judge_body_and_time(truth.X_WB.translation(), rs.t_s);
 }
 
 void World::judge(double /*dt*/) {

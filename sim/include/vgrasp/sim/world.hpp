@@ -194,7 +194,10 @@ class World {
   void decide(OutcomeKind kind, const std::string& detail);
   void event(const std::string& kind, const std::string& detail);
   double contact_opening(const control::RobotState& rs);
-  std::optional<std::string> arm_collision(const control::RobotState& rs) const;
+  /// The arm's links against the table and the box (the last finger length may surround it),
+  /// and with `gripper` the gripper point against the box and the table, for the robot at
+  /// rs (pelvis, arm joints).
+  std::optional<std::string> arm_collision(const control::RobotState& rs, bool gripper = true) const;
   bool point_in_box(const Pose& X_KW, const Vec3& p_W, double inflate_m) const;
 
   control::RobotDescription description_;
