@@ -125,12 +125,29 @@ void MujocoRobot::stop_walking() {
 Pose MujocoRobot::true_X_WB() const { return model_->body_pose(pelvis_); }
 
 void MujocoRobot::start_step(const control::StepCommand& s) {
+  // The arc (forward or back) first, then the sideways part as a side step of its own; a
+  // step with no length is the side step alone.
+  if (s.length_m == 0.0) {
+    start_side_step(s.lateral_m);
+    return;
+  }
   control::WalkingParams P = o_.walking;
   P.step_length_m = std::abs(s.length_m);
   backwards_ = s.length_m < 0;
   const control::PathMap path = std::isfinite(s.turn_radius_m) ? control::PathMap::arc(s.turn_radius_m) : control::PathMap();
   gen_->reset(control::make_footstep_plan(P, 2, path));
   X_W_plan_end_ = X_W_plan_ * control::step_displacement({s.length_m, s.turn_radius_m, 0.0});
+  pending_lateral_m_ = s.lateral_m;
+  walking_ = true;
+  legs_->sync(*model_);
+  if (stabiliser_) stabiliser_->reset();
+}
+
+void MujocoRobot::start_side_step(double lateral_m) {
+  gen_->reset(control::make_side_step_plan(o_.walking, lateral_m));
+  backwards_ = false;
+  X_W_plan_end_ = X_W_plan_ * Pose(Eigen::Translation3d(0.0, lateral_m, 0.0));
+  pending_lateral_m_ = 0.0;
   walking_ = true;
   legs_->sync(*model_);
   if (stabiliser_) stabiliser_->reset();
@@ -153,9 +170,13 @@ void MujocoRobot::walk_tick() {
     control::WalkingReference r;
     if (!gen_->next(r)) {
       walking_ = false;
-      ++state_.steps_done;
-      pause_left_ = o_.step_pause_s;
       X_W_plan_ = X_W_plan_end_;
+      if (pending_lateral_m_ != 0.0) {
+        start_side_step(pending_lateral_m_);  // the step's sideways part, from where the arc ended
+      } else {
+        ++state_.steps_done;
+        pause_left_ = o_.step_pause_s;
+      }
     } else {
       // The plan's references in W: mirrored for a back step, then in the plan's frame.
       auto place = [&](const Pose& X_P) { return X_W_plan_ * (backwards_ ? mirrored(X_P) : X_P); };

@@ -54,6 +54,32 @@ TEST(MujocoRobot, WalksTheCommandedStepsAndKnowsWhereItIs) {
   EXPECT_GT(samples_with_zmp, 100);
 }
 
+TEST(MujocoRobot, WalksSideStepsAndAStepsSidewaysPart) {
+  // A side step left, one right, and a step 6 cm forward then 4 cm right, as a control
+  // client's corrective steps are: no fall, each counted once, the odometry within a
+  // centimetre of the truth and the body where the steps put it.
+  const auto d = control::suralp_description();
+  MujocoRobot robot(d, options());
+  const Pose start = robot.true_X_WB();
+  const std::vector<control::StepCommand> steps = {{0.0, INFINITY, 0.06}, {0.0, INFINITY, -0.06}, {0.06, INFINITY, -0.04}};
+  robot.command_steps(steps);
+  Pose planned = Pose::Identity();
+  for (const auto& s : steps) planned = planned * control::step_displacement(s);
+  while (!robot.read().standing_still && robot.read().t_s < 30.0) {
+    robot.step(0.02);
+    ASSERT_FALSE(robot.fallen()) << "at t = " << robot.read().t_s;
+  }
+  const auto s = robot.read();
+  const Pose truth = robot.true_X_WB();
+  const double odo_err = (s.X_WB.translation() - truth.translation()).head<2>().norm();
+  const Vec2 moved = (start.inverse() * truth).translation().head<2>();
+  std::printf("side steps in %.1f s: moved (%.1f, %.1f) mm (planned (%.1f, %.1f)); odometry %.1f mm from the truth\n", s.t_s,
+              moved.x() * 1e3, moved.y() * 1e3, planned.translation().x() * 1e3, planned.translation().y() * 1e3, odo_err * 1e3);
+  EXPECT_EQ(s.steps_done, 3u);
+  EXPECT_LT(odo_err, 0.01);
+  EXPECT_LT((moved - planned.translation().head<2>()).norm(), 0.02);
+}
+
 TEST(MujocoRobot, TheNeckTheArmAndTheGripperGoWhereTheyAreTold) {
   const auto d = control::suralp_description();
   MujocoRobot robot(d, options());

@@ -196,7 +196,7 @@ FootstepPlan make_footstep_plan(const WalkingParams& P, int swings, const PathMa
   // Step 1: start double support (centre -> rear of the left sole), then single support on the left.
   key(ts + P.start_time_s, -0.5 * b, A);
   key(ts + P.start_time_s + (T - tau), 0.5 * b, A);
-  plan.steps.push_back(Swing{Foot::kRight, 0.0, B, -A, ts + P.start_time_s, ts + P.start_time_s + (T - tau)});
+  plan.steps.push_back(Swing{Foot::kRight, 0.0, B, -A, ts + P.start_time_s, ts + P.start_time_s + (T - tau), -A});
   plan.t_first_steady_s = ts + P.start_time_s + (T - tau);
   for (int j = 2; j <= swings; ++j) {
     const double tj = plan.t_first_steady_s + (j - 2) * T;
@@ -206,7 +206,7 @@ FootstepPlan make_footstep_plan(const WalkingParams& P, int swings, const PathMa
     key(tj + T, s_sup + 0.5 * b, l_sup);
     Swing w;
     w.foot = prev.foot == Foot::kRight ? Foot::kLeft : Foot::kRight;
-    w.l_m = -l_sup;
+    w.l_m = w.l_from_m = -l_sup;
     w.s_from_m = j >= 3 ? plan.steps[static_cast<std::size_t>(j - 3)].s_to_m : 0.0;
     w.s_to_m = j < swings ? j * B : (swings - 1) * B;
     w.t_liftoff_s = tj + tau;
@@ -220,6 +220,43 @@ FootstepPlan make_footstep_plan(const WalkingParams& P, int swings, const PathMa
   return plan;
 }
 
+FootstepPlan make_side_step_plan(const WalkingParams& P, double lateral_m) {
+  P.validate();
+  const double A = P.foot_lateral_m, d = lateral_m;
+  if (!std::isfinite(d) || std::abs(d) >= 2.0 * A)
+    throw std::invalid_argument("side step plan: lateral_m must be finite and below 2 A = " + std::to_string(2.0 * A) +
+                                " m, got " + std::to_string(d));
+  FootstepPlan plan;
+  plan.params = P;
+  plan.swings = 2;
+  const double T = P.step_period_s, tau = P.double_support_s, ts = P.standing_before_s;
+  // The leading foot (on the side of the motion) swings first, from the trailing one.
+  const Foot lead = d >= 0 ? Foot::kLeft : Foot::kRight, trail = d >= 0 ? Foot::kRight : Foot::kLeft;
+  const double l_lead = d >= 0 ? A : -A, l_trail = -l_lead;
+  auto& kt = plan.zmp_path.t;
+  auto& kv = plan.zmp_path.v;
+  auto key = [&](double t, double l) {
+    kt.push_back(t);
+    kv.push_back(Vec2(0.0, l));
+  };
+  key(0.0, 0.0);
+  key(ts, 0.0);
+  const double t1 = ts + P.start_time_s;
+  key(t1, l_trail);  // onto the trailing sole
+  key(t1 + (T - tau), l_trail);
+  plan.steps.push_back(Swing{lead, 0.0, 0.0, l_lead + d, t1, t1 + (T - tau), l_lead});
+  const double t2 = t1 + (T - tau);
+  key(t2 + tau, l_lead + d);  // onto the leading sole where it landed
+  key(t2 + T, l_lead + d);
+  plan.steps.push_back(Swing{trail, 0.0, 0.0, l_trail + d, t2 + tau, t2 + T, l_trail});
+  plan.t_first_steady_s = t2;
+  const double t_end = t2 + T;
+  key(t_end + P.stop_time_s, d);
+  key(t_end + P.stop_time_s + P.standing_after_s, d);
+  plan.duration_s = kt.back();
+  return plan;
+}
+
 void foot_poses(const FootstepPlan& plan, double t, std::size_t& hint, Pose& X_WF_right, Pose& X_WF_left,
                 SupportPhase& phase) {
   const auto& st = plan.steps;
@@ -227,40 +264,33 @@ void foot_poses(const FootstepPlan& plan, double t, std::size_t& hint, Pose& X_W
   if (hint > n || (hint > 0 && t <= st[hint - 1].t_touchdown_s)) hint = 0;
   while (hint < n && t > st[hint].t_touchdown_s) ++hint;
   const double A = plan.params.foot_lateral_m;
-  double s_r = 0, s_l = 0, z_r = 0, z_l = 0;
+  double z_r = 0, z_l = 0;
   phase = SupportPhase::kDouble;
+  // Where a foot last landed (path coordinates s, l): standing at (0, -+A) before its first swing.
   auto last_pos = [&](std::size_t before, Foot f) {
     for (std::size_t k = before; k-- > 0;) {
-      if (st[k].foot == f) return st[k].s_to_m;
+      if (st[k].foot == f) return Vec2(st[k].s_to_m, st[k].l_m);
     }
-    return 0.0;
+    return Vec2(0.0, f == Foot::kRight ? -A : A);
   };
-  if (hint == n) {
-    s_r = last_pos(n, Foot::kRight);
-    s_l = last_pos(n, Foot::kLeft);
-  } else {
+  Vec2 right = last_pos(hint, Foot::kRight), left = last_pos(hint, Foot::kLeft);
+  if (hint < n) {
     const Swing& w = st[hint];
-    const double other = hint > 0 ? st[hint - 1].s_to_m : 0.0;
-    double s_sw = w.s_from_m, z_sw = 0.0;
+    Vec2 sw(w.s_from_m, w.l_from_m);
+    double z_sw = 0.0;
     if (t > w.t_liftoff_s) {
       const double u = std::clamp((t - w.t_liftoff_s) / (w.t_touchdown_s - w.t_liftoff_s), 0.0, 1.0);
       const double two_pi_u = 2.0 * M_PI * u;
-      s_sw = w.s_from_m + (w.s_to_m - w.s_from_m) * (u - std::sin(two_pi_u) / (2.0 * M_PI));  // cycloid
+      const double c = u - std::sin(two_pi_u) / (2.0 * M_PI);  // cycloid
+      sw = Vec2(w.s_from_m + (w.s_to_m - w.s_from_m) * c, w.l_from_m + (w.l_m - w.l_from_m) * c);
       z_sw = 0.5 * plan.params.step_height_m * (1.0 - std::cos(two_pi_u));
       phase = w.foot == Foot::kRight ? SupportPhase::kLeftSupport : SupportPhase::kRightSupport;
     }
-    if (w.foot == Foot::kRight) {
-      s_r = s_sw;
-      z_r = z_sw;
-      s_l = other;
-    } else {
-      s_l = s_sw;
-      z_l = z_sw;
-      s_r = other;
-    }
+    (w.foot == Foot::kRight ? right : left) = sw;
+    (w.foot == Foot::kRight ? z_r : z_l) = z_sw;
   }
-  X_WF_right = foot_pose(plan.path, s_r, -A, z_r);
-  X_WF_left = foot_pose(plan.path, s_l, A, z_l);
+  X_WF_right = foot_pose(plan.path, right.x(), right.y(), z_r);
+  X_WF_left = foot_pose(plan.path, left.x(), left.y(), z_l);
 }
 
 // ---------------------------------------------------------------------------------------

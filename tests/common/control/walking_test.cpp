@@ -346,6 +346,45 @@ TEST(Walking, FixedZmpReferenceStaysAtTheSupportFootCentre) {
   }
 }
 
+TEST(Walking, ASideStepLeadsWithTheFootOnItsSideAndEndsStandingThatFarOver) {
+  for (const double d : {0.08, -0.06}) {
+    SCOPED_TRACE(d);
+    const WalkingParams p = fig_3_10_params();
+    const FootstepPlan plan = make_side_step_plan(p, d);
+    ASSERT_EQ(plan.steps.size(), 2u);
+    EXPECT_EQ(plan.steps[0].foot, d > 0 ? Foot::kLeft : Foot::kRight);
+    // The ZMP reference in single support is on the support sole's centre line.
+    for (std::size_t i = 0; i < 2; ++i) {
+      const Swing& w = plan.steps[i];
+      std::size_t hint = 0;
+      const Vec2 z = plan.zmp_path.eval(0.5 * (w.t_liftoff_s + w.t_touchdown_s), hint);
+      const double l_support = i == 0 ? plan.steps[0].l_from_m * -1.0 : plan.steps[0].l_m;
+      EXPECT_NEAR(z.y(), l_support, 1e-12) << i;
+      EXPECT_NEAR(z.x(), 0.0, 1e-12);
+    }
+    // The feet: never nearer than 2 A apart sideways, on the ground but in single support,
+    // and at +-A + d at the end; the generator's CoM ends d over and tracks the ZMP.
+    PreviewWalkingGenerator g;
+    std::vector<WalkingReference> log;
+    const Tracking t = run(g, plan, &log);
+    double nearest = 1e9;
+    for (const auto& r : log) {
+      nearest = std::min(nearest, r.X_WF_left.translation().y() - r.X_WF_right.translation().y());
+      if (r.phase == SupportPhase::kDouble) {
+        EXPECT_LT(std::max(r.X_WF_left.translation().z(), r.X_WF_right.translation().z()), 1e-12);
+      }
+    }
+    EXPECT_NEAR(nearest, 2 * p.foot_lateral_m, 1e-9);
+    EXPECT_NEAR(log.back().X_WF_right.translation().y(), -p.foot_lateral_m + d, 1e-9);
+    EXPECT_NEAR(log.back().X_WF_left.translation().y(), p.foot_lateral_m + d, 1e-9);
+    EXPECT_NEAR(log.back().X_WF_left.translation().x(), 0.0, 1e-12);
+    EXPECT_NEAR(log.back().p_W_com.y(), d, 1e-3);
+    EXPECT_NEAR(log.back().p_W_com.x(), 0.0, 1e-9);
+    EXPECT_LT(t.rms, 0.005);
+  }
+  EXPECT_THROW(make_side_step_plan(fig_3_10_params(), 0.2), std::invalid_argument);  // 2 A: the feet would meet
+}
+
 TEST(Walking, BadParametersThrowNamingTheKey) {
   WalkingParams p;
   p.double_support_s = 2.0;

@@ -96,8 +96,9 @@ enum class SupportPhase { kDouble, kRightSupport, kLeftSupport };
 
 struct Swing {
   Foot foot = Foot::kRight;
-  double s_from_m = 0, s_to_m = 0, l_m = 0;  ///< path coordinates
+  double s_from_m = 0, s_to_m = 0, l_m = 0;  ///< path coordinates (l_m: where the foot lands sideways)
   double t_liftoff_s = 0, t_touchdown_s = 0;
+  double l_from_m = 0;                        ///< where it lifts off sideways (= l_m but in a side step)
 };
 
 struct FootstepPlan {
@@ -113,6 +114,13 @@ struct FootstepPlan {
 /// Start (standing, ZMP to the left foot), N swings of B (the last one brings the feet
 /// together, so the body travels (N - 1) B, Eq. 3.7), stop. Throws for bad params or N < 2.
 FootstepPlan make_footstep_plan(const WalkingParams& params, int swings, const PathMap& path = PathMap());
+
+/// A step sideways by lateral_m (+ left; |lateral_m| < 2 A): from standing, the foot on the
+/// side of the motion swings out by lateral_m, then the other one follows, and the body
+/// stands again lateral_m to the side — the same timing as make_footstep_plan's first two
+/// swings (start, T - tau single support, tau double support), the ZMP on the support sole in
+/// single support and at the middle of the new stance at the end. Throws for bad params.
+FootstepPlan make_side_step_plan(const WalkingParams& params, double lateral_m);
 
 /// Feet in W at time t: flat soles (parallel to the ground), yaw tangent to the path,
 /// cycloidal swing of height h_s during single support. `hint` is the swing index.

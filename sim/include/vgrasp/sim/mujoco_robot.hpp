@@ -14,7 +14,9 @@
 //    soles' commanded roll, pitch and height adjusted by the balance stabiliser
 //    (control::BalanceStabiliser: DCM feedback, ZMP distribution, foot damping and force
 //    difference control) from the ankle sensors and the leg odometry.
-//    Sideways steps (StepCommand::lateral_m) are not walked yet: only their arc part is.
+//    A step's sideways part (StepCommand::lateral_m) is walked after its arc as a side step
+//    of its own (control::make_side_step_plan: the foot on that side first), counted as one
+//    step with it.
 //  * read(): the robot as it knows itself. X_WB is its leg odometry (control::LegOdometry:
 //    encoders, the gait's phase, the IMU's gyro), never the physics' truth, which true_X_WB()
 //    gives the judge and the report. The walking sample carries the generator's references
@@ -77,6 +79,7 @@ class MujocoRobot final : public control::RobotInterface {
 
  private:
   void start_step(const control::StepCommand& s);
+  void start_side_step(double lateral_m);
   void walk_tick();
   void read_state();
   control::BalanceInput balance_input() const;
@@ -94,6 +97,7 @@ class MujocoRobot final : public control::RobotInterface {
   std::deque<control::StepCommand> queue_;
   std::unique_ptr<control::WalkingPatternGenerator> gen_;
   bool walking_ = false, fallen_ = false, backwards_ = false;
+  double pending_lateral_m_ = 0.0;  ///< the current step's sideways part, walked after its arc
   double pause_left_ = 0.0, tick_left_ = 0.0;
   Pose X_W_plan_ = Pose::Identity();  ///< the frame the current (or last) plan started in
   Pose X_W_plan_end_ = Pose::Identity();
