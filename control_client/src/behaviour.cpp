@@ -3,6 +3,8 @@
 // the grasp decision) and behaviour_reach.cpp (arm).
 #include "vgrasp/control_client/behaviour.hpp"
 
+#include "vgrasp/control/attitude.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -66,6 +68,9 @@ Behaviour::Behaviour(const control::RobotDescription& description, const ClientC
   trace_.image_error.reserve(kReserve);
   trace_.qd_neck.reserve(kReserve);
   trace_.gaze_searching.reserve(kReserve);
+  trace_.robot_t_s.reserve(kReserve);
+  trace_.robot_walking.reserve(kReserve);
+  trace_.robot_tilt_rad.reserve(kReserve);
   const RobotState rs = robot_.read();
   steps_done_seen_ = rs.steps_done;
   t_ = state_since_ = rs.t_s;
@@ -372,6 +377,11 @@ void Behaviour::tick(double t_s) {
   }
   trace_.t_s.push_back(t_);
   trace_.p_W_pelvis.push_back(rs.X_WB.translation().head<2>());
+  if (rs.has_walking) {
+    trace_.robot_t_s.push_back(t_);
+    trace_.robot_walking.push_back(rs.walking);
+    trace_.robot_tilt_rad.push_back(rs.has_imu ? control::tilt_from_down(rs.down_B) : std::nan(""));
+  }
   prev_X_WB_ = rs.X_WB;
   have_prev_X_WB_ = true;
 }

@@ -2,6 +2,7 @@
 #include "vgrasp/control_client/plot_data.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -74,6 +75,24 @@ json plot_data(const BehaviourTrace& trace, const ClientConfig& config, const co
                    {"qd_pan_rad_s", vp},
                    {"qd_tilt_rad_s", vt},
                    {"searching", searching}};
+  }
+  // What the robot reported of its walk (references, measured ZMP, IMU tilt): absent when it
+  // reports nothing.
+  if (!trace.robot_t_s.empty()) {
+    json t = json::array(), cx = json::array(), cy = json::array(), rx = json::array(), ry = json::array(),
+         mx = json::array(), my = json::array(), tilt = json::array();
+    auto num = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
+    for (std::size_t i = 0; i < trace.robot_t_s.size(); ++i) {
+      const control::WalkingSample& w = trace.robot_walking[i];
+      t.push_back(trace.robot_t_s[i]);
+      cx.push_back(w.p_W_com_ref.x()), cy.push_back(w.p_W_com_ref.y());
+      rx.push_back(w.p_W_zmp_ref.x()), ry.push_back(w.p_W_zmp_ref.y());
+      mx.push_back(w.has_zmp_measured ? json(w.p_W_zmp_measured.x()) : json(nullptr));
+      my.push_back(w.has_zmp_measured ? json(w.p_W_zmp_measured.y()) : json(nullptr));
+      tilt.push_back(num(trace.robot_tilt_rad[i]));
+    }
+    out["robot_walking"] = {{"t_s", t},           {"com_ref_x_m", cx}, {"com_ref_y_m", cy}, {"zmp_ref_x_m", rx},
+                            {"zmp_ref_y_m", ry},  {"zmp_x_m", mx},     {"zmp_y_m", my},     {"tilt_rad", tilt}};
   }
   // Pelvis path in W and the object estimate.
   {

@@ -78,10 +78,12 @@ struct Sim {
   std::unique_ptr<Behaviour> behaviour;
   Vec3 p_W_box = Vec3::Zero();
   bool attached = false;
+  bool lipm_gait = false;  ///< the kinematic robot walks the LIPM's references and reports them
 
   void start(const Vec3& box_centre_W, double facing_yaw, const Pose& X_WB0 = Pose(Eigen::Translation3d(0, 0, kPelvisHeight))) {
     p_W_box = box_centre_W;
     KinematicRobotOptions o;
+    o.lipm_gait = lipm_gait;
     o.contact_opening_m = [this](const RobotState& rs) {
       // Fingers stop on the box when the gripper point is within 2 cm of the box centre;
       // once they touch it the box stays in the hand (it is lifted with it).
@@ -515,6 +517,40 @@ TEST(Behaviour, GazeFeedForwardReducesTheImageErrorWhileWalking) {
   const double with_ff = max_image_error_while_walking(true), without = max_image_error_while_walking(false);
   std::printf("max |s| while walking: %.4f with feed-forward, %.4f without\n", with_ff, without);
   EXPECT_LT(with_ff, without);
+}
+
+TEST(PlotData, HoldsTheRobotsOwnWalkWhereItReportsOne) {
+  for (const bool reports : {false, true}) {
+    Sim sim;
+    sim.lipm_gait = reports;
+    sim.start(box_at(1.2, 20.0, kTableZ), deg2rad(20.0));
+    sim.run(300.0);
+    ASSERT_EQ(sim.behaviour->state(), BehaviourState::kDone) << sim.behaviour->reason();
+    const nlohmann::json j = plot_data(sim.behaviour->trace(), sim.cfg, sim.desc, sim.behaviour->X_WO_estimate());
+    EXPECT_EQ(j.contains("robot_walking"), reports);
+    if (!reports) continue;
+    const auto& w = j.at("robot_walking");
+    const std::size_t n = w.at("t_s").size();
+    EXPECT_EQ(n, sim.behaviour->trace().t_s.size()) << "one sample per tick";
+    for (const char* k : {"com_ref_x_m", "com_ref_y_m", "zmp_ref_x_m", "zmp_ref_y_m", "zmp_x_m", "zmp_y_m", "tilt_rad"})
+      ASSERT_EQ(w.at(k).size(), n) << k;
+    // The kinematic model's "measured" ZMP is its motion's cart-table ZMP: near the reference
+    // (its report's own test bounds it); no IMU, so no tilt.
+    double sq = 0;
+    int measured = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      EXPECT_TRUE(w["tilt_rad"][i].is_null());
+      if (w["zmp_y_m"][i].is_null()) continue;
+      sq += std::pow(w["zmp_y_m"][i].get<double>() - w["zmp_ref_y_m"][i].get<double>(), 2);
+      ++measured;
+    }
+    ASSERT_GT(measured, 100);
+    EXPECT_LT(std::sqrt(sq / measured), 0.02);
+    // The CoM reference ends near the pelvis's end (the robot walked it).
+    EXPECT_LT(std::hypot(w["com_ref_x_m"].back().get<double>() - j["pelvis"]["x_m"].back().get<double>(),
+                         w["com_ref_y_m"].back().get<double>() - j["pelvis"]["y_m"].back().get<double>()),
+              0.1);
+  }
 }
 
 TEST(PlotData, HoldsTheWalkingReferencesTheGazeWithItsSearchGapsAndThePelvisPath) {

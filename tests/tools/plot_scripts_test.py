@@ -63,6 +63,28 @@ class PlotRun(unittest.TestCase):
             self.assertEqual(png_size(os.path.join(d, "walking.png")), (1000, 1000))
             self.assertEqual(png_size(os.path.join(d, "gaze.png")), (1000, 700))
             self.assertEqual(png_size(os.path.join(d, "pelvis_path.png")), (700, 700))
+            self.assertFalse(os.path.exists(os.path.join(d, "robot_walking.png")), "no robot walking data, no plot")
+
+    def test_draws_the_robots_walk_where_it_reported_one(self):
+        with tempfile.TemporaryDirectory() as d:
+            data = plot_data()
+            t = [0.01 * i for i in range(300)]
+            data["robot_walking"] = {"t_s": t, "com_ref_x_m": [0.1 * x for x in t], "com_ref_y_m": [0.0] * len(t),
+                                     "zmp_ref_x_m": [0.1 * x for x in t], "zmp_ref_y_m": [0.05] * len(t),
+                                     "zmp_x_m": [None if i < 10 else 0.1 * x for i, x in enumerate(t)],
+                                     "zmp_y_m": [None if i < 10 else 0.04 for i in range(len(t))],
+                                     "tilt_rad": [0.01] * len(t)}
+            with open(os.path.join(d, "plot_data.json"), "w") as f:
+                json.dump(data, f)
+            r = run("plot-run", d)
+            self.assertEqual(r.returncode, 0, r.stderr)
+            self.assertEqual(png_size(os.path.join(d, "robot_walking.png")), (1000, 1000))
+            del data["robot_walking"]["zmp_y_m"]
+            with open(os.path.join(d, "plot_data.json"), "w") as f:
+                json.dump(data, f)
+            r = run("plot-run", d)
+            self.assertEqual(r.returncode, 1)
+            self.assertIn("'zmp_y_m'", r.stderr)
 
     def test_a_missing_series_is_named_with_the_file(self):
         with tempfile.TemporaryDirectory() as d:

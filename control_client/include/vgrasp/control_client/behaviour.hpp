@@ -87,6 +87,12 @@ struct BehaviourTrace {
   std::vector<Vec2> qd_neck;        ///< commanded neck velocity
   std::vector<bool> gaze_searching; ///< the tick searched (no marker to servo on) rather than servoed
   std::vector<StepCommand> steps;   ///< every step commanded (first of each command)
+  /// What the robot reports of its walk, every tick it reports it (RobotState::walking): the
+  /// CoM and ZMP references, the measured ZMP (NaN where not measured), and its IMU's tilt
+  /// (NaN without an IMU).
+  std::vector<double> robot_t_s;
+  std::vector<control::WalkingSample> robot_walking;
+  std::vector<double> robot_tilt_rad;
 };
 
 class Behaviour {

@@ -9,7 +9,9 @@
 //  - gaze: per control tick with a neck command, the image error the gaze law used
 //    (normalised image coordinates; null while searching) and the commanded neck velocities,
 //    with a flag for the searching ticks — Figs. 5.1-5.2;
-//  - pelvis: the pelvis path in W (every tick) and the object estimate X_WO.
+//  - pelvis: the pelvis path in W (every tick) and the object estimate X_WO;
+//  - robot_walking (where the robot reports it): per tick the robot's CoM and ZMP
+//    references, the ZMP it measured (null where not) and its IMU's tilt (null without one).
 #include <optional>
 #include <string>
 
