@@ -272,9 +272,9 @@ int main(int argc, char** argv) {
       const auto& sc = safety.counters();
       log::info("safety: {} non-finite commands dropped, {} clamped, {} step commands refused, {} stops, {} gripper "
                 "closes refused, {} arm motions held on a stale pose, {} observations ahead of the robot's clock, {} "
-                "going backwards, {} apparent object motions",
+                "going backwards, {} apparent object motions, {} falls detected ({} commands refused after the safe stop)",
                 sc.rejected_non_finite, sc.clamped, sc.steps_refused, sc.stops, sc.gripper_close_refused, sc.arm_holds,
-                sc.observations_future, sc.observations_backwards, sc.object_motion);
+                sc.observations_future, sc.observations_backwards, sc.object_motion, sc.falls, sc.refused_after_fault);
       log::info("behaviour ended in {} ({}); {} steps commanded, {} run-log lines",
                 control_client::to_string(behaviour.state()), behaviour.reason(), behaviour.steps_commanded(),
                 run_log.lines());
