@@ -167,9 +167,10 @@ bool Behaviour::on_observation(const Observation& obs) {
   // The camera where it was when the frame was captured, not where it is now.
   history_.record(robot_.read());
   const RobotState rs = history_.at(obs.t_s);
-  const Pose X_BO = control::object_in_pelvis(desc_, rs.q_neck[0], rs.q_neck[1], obs.X_CO);
+  const Pose X_BC = control::camera_in_pelvis(desc_, rs.q_neck[0], rs.q_neck[1]);
+  const Pose X_BO = X_BC * obs.X_CO;  // control::object_in_pelvis, the camera's pose kept for c_W
   const Pose X_WO = rs.X_WB * X_BO;
-  const Vec3 c_W = (rs.X_WB * control::camera_in_pelvis(desc_, rs.q_neck[0], rs.q_neck[1])).translation();
+  const Vec3 c_W = (rs.X_WB * X_BC).translation();
   // A red square found to be another size than the marker: ignored wherever it appears from
   // here (its estimate at the marker's size, c + k (p_true - c)).
   for (const StaticScaleFit& d : decoys_)
@@ -222,7 +223,7 @@ bool Behaviour::on_observation(const Observation& obs) {
   if (approaching && (scale_c_W_.empty() || (c_W - scale_c_W_.back()).norm() >= 0.02) && scale_c_W_.size() < 1000) {
     scale_c_W_.push_back(c_W);
     scale_p_W_.push_back(X_WO.translation());
-    if (reject_if_decoy(rs)) return false;
+    if (reject_if_decoy()) return false;
   }
   // Observations while standing settled feed the walking/grasp decision (single-step mode).
   if (state_ == BehaviourState::kApproach && rs.standing_still && standing_since_ >= 0 &&
@@ -232,7 +233,7 @@ bool Behaviour::on_observation(const Observation& obs) {
   return true;
 }
 
-bool Behaviour::reject_if_decoy(const RobotState& rs_capture) {
+bool Behaviour::reject_if_decoy() {
   const double tol = cfg_.behaviour.scale_tolerance;
   if (!(tol > 0) || scale_c_W_.size() < 8) return false;
   const StaticScaleFit fit = fit_static_scale(scale_c_W_, scale_p_W_);
@@ -249,7 +250,7 @@ bool Behaviour::reject_if_decoy(const RobotState& rs_capture) {
   log::warn("behaviour: {}", why);
   if (log_) log_->write(merged("decoy", json{{"scale", fit.scale}, {"scale_sigma", fit.scale_sigma}, {"views", fit.samples},
                                             {"camera_spread_m", fit.spread_m}, {"p_W_true", vec(fit.p_true)}}));
-  if (!robot_.read().standing_still || rs_capture.steps_queued > 0) {
+  if (const RobotState now = robot_.read(); !now.standing_still || now.steps_queued > 0) {
     robot_.stop_walking();
     if (log_) log_->write(merged("command", json{{"command", "stop_walking"}, {"why", "decoy"}}));
   }

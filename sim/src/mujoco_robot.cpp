@@ -217,9 +217,7 @@ void MujocoRobot::walk_tick() {
     qr[i] = m.qpos(leg_right_[i]);
     ql[i] = m.qpos(leg_left_[i]);
   }
-  const auto w = m.sensor_values(gyro_);
-  gyro_B_ = Vec3(w[0], w[1], w[2]);
-  odometry_.update(qr, ql, walking_ ? ref_.phase : control::SupportPhase::kDouble, gyro_B_, dt);
+  odometry_.update(qr, ql, walking_ ? ref_.phase : control::SupportPhase::kDouble, m.sensor_vec3(gyro_), dt);
 }
 
 control::BalanceInput MujocoRobot::balance_input() const {
@@ -278,7 +276,7 @@ void MujocoRobot::read_state() {
   if (zmp) w.p_W_zmp_measured = *zmp;
   s.has_imu = true;
   s.down_B = attitude_.down_B();
-  s.gyro_B = gyro_B_;
+  s.gyro_B = m.sensor_vec3(gyro_);
 }
 
 std::array<control::SoleMeasurement, 2> MujocoRobot::soles(const Pose& X_WB) const {

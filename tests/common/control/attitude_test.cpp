@@ -85,25 +85,29 @@ TEST(AttitudeFilter, AGyroBiasIsBoundedByTheGainAndLearnedWithTheIntegralGain) {
   EXPECT_NEAR(learned.gyro_bias().x(), 0.01, 1e-4);
 }
 
+/// Upright, the pelvis swaying sideways +-1 m/s^2 at 1 Hz (a walking gait's sway) for 10 s:
+/// the largest tilt the filter shows after 3 s, with gain k_P and the robot's own acceleration
+/// passed in scaled by `known` (0: unknown).
+double worst_sway_tilt(double kp, double known) {
+  AttitudeOptions o;
+  o.gravity_gain_per_s = kp;
+  AttitudeFilter f(o);
+  f.reset(Mat3::Identity());
+  double worst = 0;
+  const double dt = 0.005;
+  for (int i = 0; i < 2000; ++i) {
+    const double t = i * dt;
+    const Vec3 a(0, std::sin(2 * M_PI * t), 0);
+    f.update(Vec3::Zero(), specific_force_B(Mat3::Identity(), a), dt, known * a);
+    if (t > 3) worst = std::max(worst, f.tilt_rad());
+  }
+  return worst;
+}
+
 TEST(AttitudeFilter, SwayAccelerationBiasesTheTiltOnlyAsTheGainLetsIt) {
-  // Upright, the pelvis swaying sideways +-1 m/s^2 at 1 Hz (a walking gait's sway): the
-  // accelerometer's direction swings +-5.8 degrees, the filter at k_P = 1/s only by about
+  // The accelerometer's direction swings +-5.8 degrees; the filter at k_P = 1/s only by about
   // atan(a / g) k_P / omega = 0.9 degrees; a gain ten times higher follows the sway.
-  auto worst_for = [](double kp) {
-    AttitudeOptions o;
-    o.gravity_gain_per_s = kp;
-    AttitudeFilter f(o);
-    f.reset(Mat3::Identity());
-    double worst = 0;
-    const double dt = 0.005;
-    for (int i = 0; i < 2000; ++i) {
-      const double t = i * dt;
-      f.update(Vec3::Zero(), specific_force_B(Mat3::Identity(), Vec3(0, std::sin(2 * M_PI * t), 0)), dt);
-      if (t > 3) worst = std::max(worst, f.tilt_rad());
-    }
-    return worst;
-  };
-  const double slow = worst_for(1.0), fast = worst_for(10.0);
+  const double slow = worst_sway_tilt(1.0, 0.0), fast = worst_sway_tilt(10.0, 0.0);
   EXPECT_GT(slow, 0.6 * kDeg);
   EXPECT_LT(slow, 1.0 * kDeg);
   EXPECT_GT(fast, 4.0 * kDeg);
@@ -112,18 +116,7 @@ TEST(AttitudeFilter, SwayAccelerationBiasesTheTiltOnlyAsTheGainLetsIt) {
 TEST(AttitudeFilter, AKnownAccelerationIsNotTakenForTilt) {
   // The same sway with the robot's own acceleration passed in (off by 20 %: a reference,
   // not the truth): the bias shrinks to the unknown part's.
-  AttitudeOptions o;
-  o.gravity_gain_per_s = 1.0;
-  AttitudeFilter f(o);
-  f.reset(Mat3::Identity());
-  double worst = 0;
-  const double dt = 0.005;
-  for (int i = 0; i < 2000; ++i) {
-    const double t = i * dt;
-    const Vec3 a(0, std::sin(2 * M_PI * t), 0);
-    f.update(Vec3::Zero(), specific_force_B(Mat3::Identity(), a), dt, 0.8 * a);
-    if (t > 3) worst = std::max(worst, f.tilt_rad());
-  }
+  const double worst = worst_sway_tilt(1.0, 0.8);
   EXPECT_LT(worst, 0.2 * kDeg);
   EXPECT_GT(worst, 0.1 * kDeg);  // a fifth of the 0.91 degrees
 }

@@ -211,7 +211,7 @@ class Behaviour {
   std::vector<StaticScaleFit> decoys_;
   std::uint64_t decoy_observations_ = 0;
   /// Whether the scale check finds the current target another size; then drops it.
-  bool reject_if_decoy(const RobotState& rs_capture);
+  bool reject_if_decoy();
   Pose X_BO_last_ = Pose::Identity(); ///< newest observation in the pelvis frame at capture
 
   // Approach bookkeeping.

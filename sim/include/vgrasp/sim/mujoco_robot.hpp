@@ -92,7 +92,6 @@ class MujocoRobot final : public control::RobotInterface {
   JointServo servo_;
   control::LegOdometry odometry_;
   control::AttitudeFilter attitude_;
-  Vec3 gyro_B_ = Vec3::Zero();
   control::RobotState state_;
   std::deque<control::StepCommand> queue_;
   std::unique_ptr<control::WalkingPatternGenerator> gen_;
