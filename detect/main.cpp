@@ -184,6 +184,7 @@ json detection_json(const vision::MarkerDetection& d) {
   }
   j["candidates"] = d.candidates;
   j["tracked"] = d.tracked;
+  j["corner_refinement"] = d.pixel_fit ? "pixel_fit" : "edge_lines";
   return j;
 }
 

@@ -1,8 +1,11 @@
 // Marker detection on cluttered scenes (wild_scenes.hpp): independent images, the
 // detector's default settings, or with the operator's click on the marker in each image.
 //   wild_eval [FIRST_SEED] [COUNT] [--click] [--track] [--verbose] [--write DIR] [--surround F (0.3; 0 = off)]
+//             [--pixel-fit-max-side PX (the detector's 20; 0 = edge lines only)]
 //             [--kind visible|partly_outside|half_occluded|absent] [--hsv HMIN,HMAX,SMIN,SMAX,VMIN,VMAX]
-// Prints, per kind, found / wrong / LOST reasons, and corner and translation errors.
+// Prints, per kind, found / wrong / LOST reasons, and corner and translation errors. With
+// --click the operator also clicks the visible part of a marker partly outside the image or
+// half hidden (its red pixel nearest its centre), where nothing may be FOUND either.
 // --write DIR: the images as <kind>_<seed>.jpg, with camera.yaml, truth.csv (marker side,
 // corners and X_CO of each image) and picks.csv (an operator's click on each visible
 // marker), as `detect --calib DIR/camera.yaml --picks DIR/picks.csv DIR` reads them.
@@ -13,6 +16,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -30,6 +34,32 @@ using namespace vgrasp;
 using namespace vgrasp::vision;
 
 namespace {
+// Where an operator clicks on a marker that is partly outside the image or half hidden: its
+// red pixel nearest its centre (inside the true quadrilateral, in the default range); none
+// when no part of it shows.
+std::optional<Vec2> click_on_visible_part(const WildRender& r) {
+  const auto& q = r.truth.corners_px;
+  const Vec2 c = (q[0] + q[1] + q[2] + q[3]) / 4;
+  const HsvRange range = default_red_range();
+  std::optional<Vec2> best;
+  double best_d = 1e300;
+  for (int y = 0; y < r.image.rows; ++y)
+    for (int x = 0; x < r.image.cols; ++x) {
+      const Vec2 p(x, y);
+      bool in = true;
+      for (int k = 0; k < 4 && in; ++k) {
+        const Vec2 e = q[(k + 1) % 4] - q[k], u = p - q[k];
+        in = e.x() * u.y() - e.y() * u.x() > 0;
+      }
+      if (!in) continue;
+      const cv::Vec3b b = r.image.at<cv::Vec3b>(y, x);
+      if (!hsv_in_range(b[0], b[1], b[2], range)) continue;
+      const double d = (p - c).squaredNorm();
+      if (d < best_d) best_d = d, best = p;
+    }
+  return best;
+}
+
 double median(std::vector<double> v) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
@@ -43,6 +73,7 @@ int main(int argc, char** argv) {
   bool click = false, track = false, verbose = false;
   std::string write_dir, only_kind;
   HsvRange range = default_red_range();
+  double pixel_fit_max_side = MarkerDetectorConfig{}.pixel_fit_max_side_px;  // 0: edge lines only
   double surround = 0.3;  // photos of stickers with a margin (MarkerDetectorConfig::max_surround_change)
   std::vector<std::string> pos;
   for (int i = 1; i < argc; ++i) {
@@ -52,6 +83,7 @@ int main(int argc, char** argv) {
     else if (a == "--verbose") verbose = true;
     else if (a == "--write" && i + 1 < argc) write_dir = argv[++i];
     else if (a == "--surround" && i + 1 < argc) surround = std::atof(argv[++i]);
+    else if (a == "--pixel-fit-max-side" && i + 1 < argc) pixel_fit_max_side = std::atof(argv[++i]);
     else if (a == "--kind" && i + 1 < argc) only_kind = argv[++i];
     else if (a == "--hsv" && i + 1 < argc) {
       try {
@@ -91,7 +123,7 @@ int main(int argc, char** argv) {
   for (WildKind kind : kinds) {
     if (!only_kind.empty() && only_kind != to_string(kind)) continue;
     MarkerWorkspace ws;
-    int n = 0, found = 0, wrong = 0, small = 0, found_small = 0, ambiguous = 0, ambiguous_wrong = 0;
+    int n = 0, found = 0, wrong = 0, small = 0, found_small = 0, ambiguous = 0, ambiguous_wrong = 0, ambiguous_neither = 0;
     std::map<std::string, int> reasons;
     std::vector<double> corner, trans, nees_full;
     std::array<double, 6> nees_axis{};
@@ -120,11 +152,16 @@ int main(int argc, char** argv) {
       cfg.hsv = range;
       cfg.tracking = track;
       cfg.max_surround_change = surround;
-      if (click && kind == WildKind::kVisible) {
-        const PickResult p = hsv_range_from_pick(r.image, static_cast<int>(std::lround(r.click_px.x())),
-                                                 static_cast<int>(std::lround(r.click_px.y())));
+      cfg.pixel_fit_max_side_px = pixel_fit_max_side;
+      // The operator clicks the marker wherever some of it shows (never on an absent one).
+      std::optional<Vec2> click_px;
+      if (click && kind == WildKind::kVisible) click_px = r.click_px;
+      else if (click && kind != WildKind::kAbsent) click_px = click_on_visible_part(r);
+      if (click_px) {
+        const PickResult p = hsv_range_from_pick(r.image, static_cast<int>(std::lround(click_px->x())),
+                                                 static_cast<int>(std::lround(click_px->y())));
         cfg.hsv = p.range;
-        cfg.click_px = r.click_px;
+        cfg.click_px = *click_px;
       }
       if (!track) ws.reset_tracking();
       const auto t0 = std::chrono::steady_clock::now();
@@ -137,19 +174,29 @@ int main(int argc, char** argv) {
       if (!d.found) {
         std::string reason = d.lost_reason.substr(0, d.lost_reason.find_first_of("(0123456789"));
         ++reasons[reason];
-        if (verbose && kind == WildKind::kVisible) std::printf("  LOST %s | %s\n", d.lost_reason.c_str(), sc.describe().c_str());
+        if (verbose && kind == WildKind::kVisible) std::printf("  LOST %s | side %.1f px | %s\n", d.lost_reason.c_str(), r.min_side_px, sc.describe().c_str());
         continue;
       }
       if (verbose && kind == WildKind::kVisible) {
         const TruthError e = compare_to_truth(r.truth.corners_px, r.truth.X_CO, d.corners_px, d.X_CO);
-        std::printf("  POSE rms %.4f other %.4f angle %.1f wrong %d side %.1f noise %.1f edge %.4f ce %.4f\n", d.reprojection_rms_px,
-                    d.alternative_rms_px, d.alternative_angle_deg, e.wrong() ? 1 : 0, r.min_side_px, sc.render.noise_sigma, d.edge_fit_rms_px, e.corner_px);
+        std::printf("  POSE %s %s rms %.4f other %.4f angle %.1f wrong %d side %.1f noise %.1f edge %.4f ce %.4f sq %.2f | %s\n",
+                    d.pose_ambiguous ? "AMBIGUOUS" : "FOUND", d.pixel_fit ? "pixels" : "edges", d.reprojection_rms_px,
+                    d.alternative_rms_px, d.alternative_angle_deg, e.wrong() ? 1 : 0, r.min_side_px, sc.render.noise_sigma, d.edge_fit_rms_px, e.corner_px,
+                    d.square_fit_ratio, sc.describe().c_str());
       }
       if (d.pose_ambiguous) {
         ++ambiguous;
         if (kind == WildKind::kVisible) {
           const TruthError e = compare_to_truth(r.truth.corners_px, r.truth.X_CO, d.corners_px, d.X_CO);
           ambiguous_wrong += e.wrong();
+          const TruthError e2 = compare_to_truth(r.truth.corners_px, r.truth.X_CO, d.corners_px, d.X_CO_alternative);
+          if (e.wrong() && e2.wrong()) {
+            ++ambiguous_neither;
+            if (verbose)
+              std::printf("  AMBIGUOUS NEITHER ce %.2f px rot %.1f / %.1f deg trans %.1f / %.1f %% | %s\n", e.corner_px,
+                          e.rotation_deg, e2.rotation_deg, 100 * e.translation_frac, 100 * e2.translation_frac,
+                          sc.describe().c_str());
+          }
         }
         continue;
       }
@@ -158,8 +205,8 @@ int main(int argc, char** argv) {
       if (kind != WildKind::kVisible) {
         ++wrong;
         if (verbose)
-          std::printf("  FOUND on %s rms %.3f px, alternative %.3f px | %s\n", to_string(kind), d.reprojection_rms_px,
-                      d.alternative_rms_px, sc.describe().c_str());
+          std::printf("  FOUND on %s rms %.3f px, alternative %.3f px, square fit ratio %.1f | %s\n", to_string(kind),
+                      d.reprojection_rms_px, d.alternative_rms_px, d.square_fit_ratio, sc.describe().c_str());
         continue;
       }
       const TruthError e = compare_to_truth(r.truth.corners_px, r.truth.X_CO, d.corners_px, d.X_CO);
@@ -184,9 +231,9 @@ int main(int argc, char** argv) {
                       sc.describe().c_str());
       }
     }
-    std::printf("%-15s %4d images: FOUND %4d (%.1f %%), wrong %d; AMBIGUOUS %d (wrong branch %d); side < 12 px: %d "
+    std::printf("%-15s %4d images: FOUND %4d (%.1f %%), wrong %d; AMBIGUOUS %d (wrong branch first %d, neither right %d); side < 12 px: %d "
                 "(found %d); corners median %.3f px, translation median %.3f %% of distance\n",
-                to_string(kind), n, found, 100.0 * found / std::max(n, 1), wrong, ambiguous, ambiguous_wrong, small,
+                to_string(kind), n, found, 100.0 * found / std::max(n, 1), wrong, ambiguous, ambiguous_wrong, ambiguous_neither, small,
                 found_small, median(corner), median(trans));
     if (!nees_full.empty()) {
       const double m = static_cast<double>(nees_full.size());

@@ -131,6 +131,7 @@ TEST_F(DetectTool, OneLinePerPhotoInOrderWithCornersOnTheTruthAndNothingOnEmptyS
     ASSERT_EQ(l["covariance"].size(), 36u);
     EXPECT_GT(l["covariance"][0].get<double>(), 0);
     EXPECT_EQ(l["X_CO"]["q_wxyz"].size(), 4u);
+    EXPECT_THAT(l["corner_refinement"].get<std::string>(), ::testing::AnyOf("edge_lines", "pixel_fit")) << name;
   }
   EXPECT_TRUE(std::is_sorted(names.begin(), names.end()));
   EXPECT_GE(found, 4);  // held-out scenes: about 65 % FOUND, 15 % AMBIGUOUS

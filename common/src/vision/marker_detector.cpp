@@ -4,12 +4,15 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
+#include <Eigen/Eigenvalues>
 #include <opencv2/imgproc.hpp>
 
 #include "vgrasp/vision/projection.hpp"
+#include "vgrasp/vision/quad_fit.hpp"
 
 namespace vgrasp::vision {
 namespace {
@@ -326,6 +329,9 @@ bool fit_edge(const cv::Mat& img, const CameraIntrinsics& cam, const Channel& ch
     return std::abs(b_adj - b_line) < band + 2.0;
   };
   const double slope = dir[bx] / dir[ax];
+  // Which side of the line the square is on, judged at the centre's own scan position (at
+  // this scan's, a steeply slanted square's centre can lie beyond the line's other side).
+  const bool inside_at_larger_b = centre[bx] > P[bx] + (centre[ax] - P[ax]) * slope;
   const int W = img.cols, H = img.rows;
   const int nb = 2 * band + 3;
   ws.profile.resize(static_cast<size_t>(nb));
@@ -355,15 +361,15 @@ bool fit_edge(const cv::Mat& img, const CameraIntrinsics& cam, const Channel& ch
     if (near_neighbour(P, P_prev, a, b_line) || near_neighbour(Q, Q_next, a, b_line)) continue;
     const int bc = static_cast<int>(std::lround(b_line));
     const int lo = bc - band - 1, hi = bc + band + 1;
-    ++attempted;
     const int amax = major_x ? W : H, bmax = major_x ? H : W;
-    if (a < 0 || a >= amax || lo < 0 || hi >= bmax) continue;
+    if (a < 0 || a >= amax || lo < 0 || hi >= bmax) continue;  // past the image: no evidence either way
+    ++attempted;
     for (int k = 0; k < nb; ++k) {
       const int b = lo + k;
       const int x = major_x ? a : b, y = major_x ? b : a;
       ws.profile[static_cast<size_t>(k)] = ch(img.ptr<std::uint8_t>(y) + 3 * x);
     }
-    const double s = centre[bx] > b_line ? 1.0 : -1.0;  // inside at larger b → I rises with b
+    const double s = inside_at_larger_b ? 1.0 : -1.0;  // inside at larger b → I rises with b
     double peak = 0;
     int ipeak = -1;
     float v[64];
@@ -508,11 +514,88 @@ void set_reason(MarkerDetection& out, const char* fmt, double a = 0, double b = 
   out.lost_reason = buf;
 }
 
+// Whether p lies inside the clockwise quadrilateral q or within `tol_px` of it.
+bool near_quad(const std::array<Vec2, 4>& q, const Vec2& p, double tol_px) {
+  for (int k = 0; k < 4; ++k) {
+    const Vec2 e = (q[(k + 1) % 4] - q[k]).normalized();
+    if (cross2(e, p - q[k]) < -tol_px) return false;  // clockwise in y-down: inside = positive cross
+  }
+  return true;
+}
+
+// A square too small for edge scans: its corners from a model of its pixels (quad_fit.hpp),
+// fitted in distorted pixels (over a few pixels the lens's bending is far below the noise),
+// then undistorted with the covariance carried through the undistortion's local Jacobian.
+// `sigma_px` becomes the corners' largest standard deviation, `model_sigma_px` included.
+bool fit_pixels(const cv::Mat& img, const CameraIntrinsics& cam, const Channel& ch, const std::array<Vec2, 4>& hull,
+                const MarkerDetectorConfig& cfg, std::array<Vec2, 4>& px, std::array<Vec2, 4>& ideal, double& sigma_px,
+                std::optional<Eigen::Matrix<double, 8, 8>>& S, MarkerDetection& out) {
+  const double model_sigma_px = cfg.pixel_fit_sigma_px, max_sigma_px = cfg.pixel_fit_max_sigma_px;
+  const double min_width_px = cfg.pixel_fit_min_width_px;
+  const QuadFitOptions opt;
+  cv::Mat patch;
+  const auto fit_from = [&](const std::array<Vec2, 4>& init) {
+    double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+    for (const auto& c : init) x0 = std::min(x0, c.x()), y0 = std::min(y0, c.y()), x1 = std::max(x1, c.x()), y1 = std::max(y1, c.y());
+    const int m = static_cast<int>(std::ceil(opt.band_max_px)) + 4;  // room for the second pass
+    const int bx0 = std::max(0, static_cast<int>(std::floor(x0)) - m), by0 = std::max(0, static_cast<int>(std::floor(y0)) - m);
+    const int bx1 = std::min(img.cols - 1, static_cast<int>(std::ceil(x1)) + m);
+    const int by1 = std::min(img.rows - 1, static_cast<int>(std::ceil(y1)) + m);
+    patch.create(std::max(1, by1 - by0 + 1), std::max(1, bx1 - bx0 + 1), CV_32F);
+    for (int y = by0; y <= by1; ++y) {
+      const std::uint8_t* row = img.ptr<std::uint8_t>(y);
+      float* o = patch.ptr<float>(y - by0);
+      for (int x = bx0; x <= bx1; ++x) o[x - bx0] = ch(row + 3 * x);
+    }
+    return fit_quad_to_pixels(patch, Vec2(bx0, by0), init, opt);
+  };
+  // From the Harris / outline corners, or the outline's own when those fail (not convex).
+  QuadFitResult fit = fit_from(px);
+  if (!fit.ok) fit = fit_from(hull);
+  if (!fit.ok) {
+    out.lost_reason = std::string("small square: pixel fit failed (") + fit.failure + ")";
+    return false;
+  }
+  {  // A sliver (a square seen nearly edge-on) has blurred tips that the fit cannot place.
+    const std::array<Vec2, 4>& c = fit.corners;
+    const double area = std::abs(polygon_area(c));
+    const double width = std::min(area / (0.5 * ((c[1] - c[0]).norm() + (c[3] - c[2]).norm())),
+                                  area / (0.5 * ((c[2] - c[1]).norm() + (c[0] - c[3]).norm())));
+    if (width < min_width_px)
+      return set_reason(out, "small square: too thin (%.1f px across < %.1f)", width, min_width_px), false;
+  }
+  Eigen::Matrix<double, 8, 8> D = Eigen::Matrix<double, 8, 8>::Zero();  // ideal ← distorted, per corner
+  for (int k = 0; k < 4; ++k) {
+    px[k] = fit.corners[k];
+    const auto to_ideal = [&](const Vec2& p) {
+      const Vec2 xn = undistort_pixel(cam, p);
+      return Vec2(xn.x() * cam.fx, xn.y() * cam.fy);
+    };
+    ideal[k] = to_ideal(px[k]);
+    const double h = 0.01;
+    D.block<2, 1>(2 * k, 2 * k) = (to_ideal(px[k] + Vec2(h, 0)) - to_ideal(px[k] - Vec2(h, 0))) / (2 * h);
+    D.block<2, 1>(2 * k, 2 * k + 1) = (to_ideal(px[k] + Vec2(0, h)) - to_ideal(px[k] - Vec2(0, h))) / (2 * h);
+  }
+  // Plus what the model leaves out (motion blur's box, aliasing, the corners' rounding),
+  // independent per corner coordinate.
+  const Eigen::Matrix<double, 8, 8> C =
+      fit.covariance + model_sigma_px * model_sigma_px * Eigen::Matrix<double, 8, 8>::Identity();
+  S = D * C * D.transpose();
+  sigma_px = 0;
+  for (int k = 0; k < 4; ++k) {
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(C.block<2, 2>(2 * k, 2 * k));
+    sigma_px = std::max(sigma_px, std::sqrt(std::max(0.0, es.eigenvalues()(1))));
+  }
+  if (sigma_px > max_sigma_px)
+    return set_reason(out, "small square: corners too uncertain (sigma %.2f px > %.2f)", sigma_px, max_sigma_px), false;
+  return true;
+}
+
 // From a first quadrilateral (hull corners, or the tracking prediction): the colour channel,
 // Harris corners (when `run_harris`), edge-line refinement, checks, labels and pose.
 bool finish(const cv::Mat& img, const CameraIntrinsics& cam, const MarkerDetectorConfig& cfg, MarkerWorkspace& ws,
             const std::array<Vec2, 4>& quad, const Vec3& c_in, bool run_harris, int step,
-            const std::array<Vec2, 4>* pred, MarkerDetection& out, Attempt& tm) {
+            const std::array<Vec2, 4>* pred, MarkerDetection& out, Attempt& tm, bool force_pixel_fit = false) {
   const int W = img.cols, H = img.rows;
   auto t0 = Clock::now();
   // 3. corners: colour channel, then Harris around each hull corner.
@@ -561,8 +644,11 @@ bool finish(const cv::Mat& img, const CameraIntrinsics& cam, const MarkerDetecto
   double worst_rms = 0;
   std::array<EdgeFit, 4> edge_fits{};  // the final pass's lines, for the corner covariance
   bool have_edge_fits = false;
+  // The corners' covariance in ideal pixels (order of `ideal`), when a refinement gives one.
+  std::optional<Eigen::Matrix<double, 8, 8>> S_corners;
+  bool pixel_fit = force_pixel_fit;  // edge scans have no room on this small square: fit the pixels instead
   if (cfg.refinement == CornerRefinement::kEdgeLines) {
-    for (int pass_i = 0; pass_i < 2; ++pass_i) {
+    for (int pass_i = 0; pass_i < 2 && !pixel_fit; ++pass_i) {
       double min_len = 1e9;
       for (int k = 0; k < 4; ++k) min_len = std::min(min_len, (px[(k + 1) % 4] - px[k]).norm());
       const int band = std::clamp(static_cast<int>(0.2 * min_len), 3, pass_i == 0 ? 5 : 4);
@@ -571,15 +657,25 @@ bool finish(const cv::Mat& img, const CameraIntrinsics& cam, const MarkerDetecto
       worst_rms = 0;
       for (int k = 0; k < 4; ++k) {
         if (!fit_edge(img, cam, ch, contrast, px[k], px[(k + 1) % 4], px[(k + 3) % 4], px[(k + 2) % 4], cpx, band,
-                      fits[k], ws))
+                      fits[k], ws)) {
+          if (min_len <= cfg.pixel_fit_max_side_px) {
+            pixel_fit = true;
+            break;
+          }
           return set_reason(out, "edge %.0f: too few clean edge points (%.0f)", k + 1, fits[k].valid), false;
+        }
         if (pass_i == 0) continue;  // first pass starts from Harris corners: checks on the second
+        if (fits[k].support < cfg.min_edge_support && min_len <= cfg.pixel_fit_max_side_px) {
+          pixel_fit = true;  // few scans on a small square: their share is no occlusion test
+          break;
+        }
         if (fits[k].support < cfg.min_edge_support)
           return set_reason(out, "edge %.0f: only %.0f%% of it has a clean contrast step (occluded?)", k + 1, 100 * fits[k].support), false;
         if (fits[k].rms_px > cfg.max_edge_rms_px)
           return set_reason(out, "edge %.0f not straight (line-fit rms %.2f px)", k + 1, fits[k].rms_px), false;
         worst_rms = std::max(worst_rms, fits[k].rms_px);
       }
+      if (pixel_fit) break;
       for (int k = 0; k < 4; ++k) {
         // Corner k lies on edges k-1 (from corner k-1 to k) and k (from k to k+1).
         if (!intersect(fits[(k + 3) % 4].line, fits[k].line, ideal[k]))
@@ -587,6 +683,17 @@ bool finish(const cv::Mat& img, const CameraIntrinsics& cam, const MarkerDetecto
         px[k] = normalized_to_pixel(cam, Vec2(ideal[k].x() / cam.fx, ideal[k].y() / cam.fy));
       }
       if (pass_i == 1) edge_fits = fits, have_edge_fits = true;
+    }
+    if (pixel_fit) {
+      // So small a square is weak evidence of a marker (any small red parallelogram is the
+      // image of some tilted square): taken only where the operator clicked or the track
+      // predicted it.
+      const bool clicked = cfg.click_px && near_quad(quad, *cfg.click_px, 2.0 + step);
+      if (!clicked && !pred)
+        return set_reason(out, "small square (%.0f px): too small to tell from other objects without a click or a track",
+                          std::floor(std::min((quad[1] - quad[0]).norm(), (quad[2] - quad[1]).norm()))),
+               false;
+      if (!fit_pixels(img, cam, ch, quad, cfg, px, ideal, worst_rms, S_corners, out)) return false;
     }
   } else {
     if (cfg.refinement == CornerRefinement::kCornerSubPix) {
@@ -635,8 +742,11 @@ bool finish(const cv::Mat& img, const CameraIntrinsics& cam, const MarkerDetecto
     const double m = cfg.border_margin_px;
     if (px[k].x() < m || px[k].y() < m || px[k].x() > W - 1 - m || px[k].y() > H - 1 - m)
       return set_reason(out, "square touches the image border"), false;
-    const double adj = std::min((px[(k + 1) % 4] - px[k]).norm(), (px[(k + 3) % 4] - px[k]).norm());
-    if ((px[k] - hc[k]).norm() > std::max(2.0 * step + 4.0, 0.3 * adj))
+    // The pixel fit may move an acute corner further: a thin square's blob outline cuts its
+    // tips, and the fit follows the two edges to where they meet.
+    const double adj = std::max((px[(k + 1) % 4] - px[k]).norm(), (px[(k + 3) % 4] - px[k]).norm());
+    const double adj_min = std::min((px[(k + 1) % 4] - px[k]).norm(), (px[(k + 3) % 4] - px[k]).norm());
+    if ((px[k] - hc[k]).norm() > std::max(2.0 * step + 4.0, pixel_fit ? 0.5 * adj : 0.3 * adj_min))
       return set_reason(out, "corner %.0f moved %.1f px in refinement (not a clean corner)", k + 1, (px[k] - hc[k]).norm()), false;
   }
   // The surround: a marker lies on one surface, so just outside each edge the colour is
@@ -730,15 +840,21 @@ bool finish(const cv::Mat& img, const CameraIntrinsics& cam, const MarkerDetecto
   out.X_CO = pr.X_CO;
   out.reprojection_rms_px = pr.reprojection_rms_px;
   out.covariance = pr.covariance;
-  if (have_edge_fits) {
+  // A small square's edge lines have few scans, and what they miss (aliasing, blur at the
+  // corners) is no longer small beside their residuals: the pose-ambiguity test below takes
+  // at least the small-square sigma for its corners.
+  const double ambiguity_sigma_floor =
+      have_edge_fits && min_side <= cfg.pixel_fit_max_side_px ? cfg.small_square_sigma_px : 0.0;
+  if (have_edge_fits)
+    S_corners = corner_covariance_from_edges(edge_fits, ideal, cfg.corner_noise_factor, cfg.corner_sigma_floor_px,
+                                             cfg.saturation_bias_px) +
+                cfg.corner_sigma_px * cfg.corner_sigma_px * Eigen::Matrix<double, 8, 8>::Identity();
+  if (S_corners) {
     // The pose's covariance from the corners' (the edge-line model), through the least
     // squares the pose solved: H·Jᵀ·Σ_c·J·H, H = (JᵀJ)⁻¹. Should the corners disagree with a
     // square by more than that model predicts (an unmodelled error), it is scaled up by the
     // ratio, once that ratio is beyond what noise alone gives 1 time in 20 (3 with 2 dof).
-    const Eigen::Matrix<double, 8, 8> S_src =
-        corner_covariance_from_edges(edge_fits, ideal, cfg.corner_noise_factor, cfg.corner_sigma_floor_px,
-                                     cfg.saturation_bias_px) +
-        cfg.corner_sigma_px * cfg.corner_sigma_px * Eigen::Matrix<double, 8, 8>::Identity();
+    const Eigen::Matrix<double, 8, 8>& S_src = *S_corners;
     Eigen::Matrix<double, 8, 8> S;
     for (int i = 0; i < 4; ++i)
       for (int j = 0; j < 4; ++j)
@@ -755,11 +871,13 @@ bool finish(const cv::Mat& img, const CameraIntrinsics& cam, const MarkerDetecto
       Mat6 cov = H * J.transpose() * S * J * H;
       if (ratio > 3.0) cov *= ratio;
       out.covariance = 0.5 * (cov + cov.transpose());
+      out.square_fit_ratio = ratio;
     }
   }
   out.ambiguity_ratio = pr.ambiguity_ratio;
 
   out.edge_fit_rms_px = worst_rms;
+  out.pixel_fit = pixel_fit;
   out.X_CO_alternative = pr.X_CO_other;
   out.alternative_rms_px = pr.other_rms_px;
   out.alternative_angle_deg = pr.has_other ? rotation_angle_between(pr.X_CO, pr.X_CO_other) * 180 / M_PI : 0.0;
@@ -769,7 +887,8 @@ bool finish(const cv::Mat& img, const CameraIntrinsics& cam, const MarkerDetecto
   // than ambiguity_sigmas² corner variances, the corner sigma taken as the largest of the
   // floor, the worst edge-line residual and what the pose residual itself implies (with
   // 2 degrees of freedom the pose residual alone is often far below the real noise).
-  const double sigma = std::max({cfg.pose.sigma_floor_px, worst_rms, std::sqrt(2.0) * pr.reprojection_rms_px});
+  const double sigma =
+      std::max({cfg.pose.sigma_floor_px, worst_rms, std::sqrt(2.0) * pr.reprojection_rms_px, ambiguity_sigma_floor});
   const double excess = 4.0 * (pr.other_rms_px * pr.other_rms_px - pr.reprojection_rms_px * pr.reprojection_rms_px);
   out.pose_ambiguous = pr.has_other && !prior_verified && out.alternative_angle_deg > cfg.ambiguity_min_angle_deg &&
                        excess < cfg.ambiguity_sigmas * cfg.ambiguity_sigmas * sigma * sigma;
@@ -898,9 +1017,21 @@ bool segment_in(const cv::Mat& img, const CameraIntrinsics& cam, const MarkerDet
   // marker, which is not a concavity.
   const double lattice = hull_area / (step * step) + perim / (2.0 * step) + 1.0;
   const double solidity = (blob.count + count_holes(ws, g, blob, lab)) / lattice;
-  if (solidity < cfg.min_solidity) return set_reason(out, "blob not convex (solidity %.2f < %.2f)", solidity, cfg.min_solidity), false;
   std::array<Vec2, 4> quad;
-  if (!quad_from_hull(ws.hull, quad)) return set_reason(out, "blob has no quadrilateral outline"), false;
+  const bool have_quad = quad_from_hull(ws.hull, quad);
+  // A small blob under the operator's click: noise and blur ragged its outline, so the
+  // outline's shape is no test of it; its pixels are (the pixel fit and the square fit).
+  double quad_min_side = 1e9;
+  for (int k = 0; have_quad && k < 4; ++k) quad_min_side = std::min(quad_min_side, (quad[(k + 1) % 4] - quad[k]).norm());
+  const bool small_clicked = have_quad && cfg.refinement == CornerRefinement::kEdgeLines &&
+                             cfg.pixel_fit_max_side_px > 0 && quad_min_side <= cfg.pixel_fit_max_side_px &&
+                             cfg.click_px && near_quad(quad, *cfg.click_px, 2.0 + step);
+  bool ragged = false;
+  if (solidity < cfg.min_solidity) {
+    if (!small_clicked) return set_reason(out, "blob not convex (solidity %.2f < %.2f)", solidity, cfg.min_solidity), false;
+    ragged = true;
+  }
+  if (!have_quad) return set_reason(out, "blob has no quadrilateral outline"), false;
   // The sampling lattice may miss the last pixels before the border: a corner within a
   // step of it may be cut off.
   for (const Vec2& c : quad) {
@@ -912,13 +1043,16 @@ bool segment_in(const cv::Mat& img, const CameraIntrinsics& cam, const MarkerDet
   // Hull vertices sit on the sampling lattice: corners are cut by up to ~step px, so the
   // 4-corner quad loses ~step/side of the hull's area even for a perfect square.
   const double min_ratio = cfg.min_quad_hull_ratio - 1.5 * step / std::sqrt(std::max(hull_area, 1.0));
-  if (hull_area <= 0 || quad_area / hull_area < min_ratio)
-    return set_reason(out, "blob not quadrilateral (4-corner area %.0f%% of its hull)", 100.0 * quad_area / std::max(hull_area, 1.0)), false;
+  if (hull_area <= 0 || quad_area / hull_area < min_ratio) {
+    if (!small_clicked)
+      return set_reason(out, "blob not quadrilateral (4-corner area %.0f%% of its hull)", 100.0 * quad_area / std::max(hull_area, 1.0)), false;
+    ragged = true;
+  }
   tm.t_segment += us_since(t0);
   t0 = Clock::now();
 
   const Vec3 c_in(blob.sb / blob.count, blob.sg / blob.count, blob.sr / blob.count);
-  return finish(img, cam, cfg, ws, quad, c_in, true, step, pred, out, tm);
+  return finish(img, cam, cfg, ws, quad, c_in, true, step, pred, out, tm, ragged);
 }
 
 bool inside_quad(const std::array<Vec2, 4>& q, const Vec2& p) {
@@ -1051,6 +1185,11 @@ std::string MarkerDetectorConfig::validate() const {
   if (!(marker_side_m > 0)) err << "marker_side_m: expected > 0, got " << marker_side_m << "; ";
   if (find_step_px < 1 || find_step_px > 16) err << "find_step_px: expected 1..16, got " << find_step_px << "; ";
   if (!(min_side_px >= 4)) err << "min_side_px: expected >= 4, got " << min_side_px << "; ";
+  if (!(pixel_fit_max_sigma_px > 0)) err << "pixel_fit_max_sigma_px: expected > 0, got " << pixel_fit_max_sigma_px << "; ";
+  if (!(pixel_fit_min_width_px >= 0)) err << "pixel_fit_min_width_px: expected >= 0, got " << pixel_fit_min_width_px << "; ";
+  if (!(small_square_sigma_px >= 0)) err << "small_square_sigma_px: expected >= 0, got " << small_square_sigma_px << "; ";
+  if (!(pixel_fit_sigma_px >= 0)) err << "pixel_fit_sigma_px: expected >= 0, got " << pixel_fit_sigma_px << "; ";
+  if (!(pixel_fit_max_side_px >= 0)) err << "pixel_fit_max_side_px: expected >= 0 (0 = off), got " << pixel_fit_max_side_px << "; ";
   if (!(roi_margin_frac >= 0) || !(roi_margin_min_px >= 0))
     err << "roi_margin_frac/roi_margin_min_px: expected >= 0, got " << roi_margin_frac << ", " << roi_margin_min_px << "; ";
   std::string s = err.str();
@@ -1092,6 +1231,8 @@ void detect_marker(const cv::Mat& bgr, const CameraIntrinsics& cam, const Marker
   out.reprojection_rms_px = 0;
   out.ambiguity_ratio = 0;
   out.edge_fit_rms_px = 0;
+  out.pixel_fit = false;
+  out.square_fit_ratio = 0;
   out.candidates = 0;
   out.pose_ambiguous = false;
   out.X_CO_alternative = Pose::Identity();

@@ -87,8 +87,10 @@ TEST(WildDetection, VisibleMarkersNeverGetAWrongPose) {
   EXPECT_EQ(t.wrong, 0);
   // Measured on these seeds: see docs/perception.md; the floors sit a few
   // views below so that a regression of a few percent trips them.
-  EXPECT_GE(t.found, kViews * 60 / 100);
-  EXPECT_GE(t.found + t.ambiguous, kViews * 75 / 100);
+  // Measured: FOUND 47, AMBIGUOUS 17 of 80 (a small square's corners carry the small-square
+  // sigma in the flip test, so more of their poses are ambiguous).
+  EXPECT_GE(t.found, 44);
+  EXPECT_GE(t.found + t.ambiguous, 61);
   ASSERT_FALSE(t.corner_px.empty());
   std::vector<double> c = t.corner_px;
   std::nth_element(c.begin(), c.begin() + c.size() / 2, c.end());
@@ -98,8 +100,9 @@ TEST(WildDetection, VisibleMarkersNeverGetAWrongPose) {
 TEST(WildDetection, WithTheOperatorsClickMoreAreFoundAndNoneWrong) {
   const Tally t = run(WildKind::kVisible, true);
   EXPECT_EQ(t.wrong, 0);
-  EXPECT_GE(t.found, kViews * 64 / 100);
-  EXPECT_GE(t.found + t.ambiguous, kViews * 82 / 100);
+  // Measured: FOUND 51, AMBIGUOUS 23 of 80 (the pixel fit locates the thin, distant ones).
+  EXPECT_GE(t.found, 48);
+  EXPECT_GE(t.found + t.ambiguous, 71);
 }
 
 // The target is none; measured on these seeds: none partly outside or absent, one half
@@ -223,6 +226,101 @@ TEST(WildDetection, AHalfOccludedMarkerIsLostNotATiltedSquare) {
   EXPECT_FALSE(d.found && !d.pose_ambiguous) << "published a pose of a half-hidden marker";
   EXPECT_FALSE(d.found) << "corners of a half-hidden marker";
   std::printf("half occluded: %s\n", d.found ? "found" : d.lost_reason.c_str());
+}
+
+// A marker facing the camera, turned in its own plane by `spin_rad`, then by `yaw_rad` about
+// the camera's vertical axis, then its image rotated by `roll_rad` about the line of sight,
+// at `t_m`. Spun by 45° and turned steeply, its image is a rhombus with acute corners.
+MarkerScene slanted_scene(double yaw_rad, double roll_rad, const Vec3& t_m, double spin_rad = 0.0) {
+  MarkerScene sc = plain_scene(yaw_rad, t_m);
+  sc.X_CO.linear() = Eigen::AngleAxisd(roll_rad, Vec3::UnitZ()).toRotationMatrix() * sc.X_CO.linear() *
+                     Eigen::AngleAxisd(spin_rad, Vec3::UnitZ()).toRotationMatrix();
+  return sc;
+}
+
+// A 10 cm marker 0.8 m away, spun 45° in its plane and turned by 58°, its image rotated
+// through half a turn: the slanted rhombi of steep views. Each edge's scans compare the square's centre with
+// the edge's line; judged at the scan's own position, the centre of so slanted a
+// parallelogram lies past the line's other side, and the scans looked for the wrong step
+// (LOST "only 72 % of it has a clean contrast step").
+TEST(WildDetection, SteeplySlantedSquaresKeepEveryEdge) {
+  const CameraIntrinsics cam = default_synthetic_camera();
+  RenderWorkspace rws;
+  int located = 0, n = 0;
+  for (int i = 0; i < 12; ++i) {
+    const double roll = i * M_PI / 12;
+    const MarkerScene sc = slanted_scene(58 * M_PI / 180, roll, Vec3(0.02, 0.0, 0.8), M_PI / 4);
+    const RenderResult r = render_marker_scene(cam, sc, RenderOptions{}, rws);
+    MarkerWorkspace ws;
+    MarkerDetectorConfig cfg;
+    const MarkerDetection d = detect_marker(r.image, cam, cfg, ws);
+    ++n;
+    if (!d.found) {
+      ADD_FAILURE() << "roll " << roll * 180 / M_PI << " deg: " << d.lost_reason;
+      continue;
+    }
+    ++located;
+    const TruthError e = compare_to_truth(r.corners_px, r.X_CO, d.corners_px, d.X_CO);
+    EXPECT_LT(e.corner_px, 0.1) << "roll " << roll * 180 / M_PI << " deg";
+  }
+  EXPECT_EQ(located, n);
+}
+
+// A 5 cm marker 2.4 m away turned by 58°: about 12 x 7 px, too thin for edge scans. With the
+// operator's click its corners come from the pixel fit, to a few tenths of a pixel, and it
+// is published (FOUND or, the flip being likely at that size, AMBIGUOUS with both poses);
+// without a click or a track, a square that small is not told from other small red things.
+TEST(WildDetection, AThinDistantSquareIsLocatedWhereTheOperatorClicked) {
+  const CameraIntrinsics cam = default_synthetic_camera();
+  RenderWorkspace rws;
+  int located = 0, n = 0, pixel_fits = 0;
+  std::vector<double> corner;
+  for (int i = 0; i < 8; ++i) {
+    const double roll = i * M_PI / 8;
+    MarkerScene sc = slanted_scene(58 * M_PI / 180, roll, Vec3(0.05, -0.03, 2.4));
+    sc.marker_side_m = 0.05;
+    RenderOptions ro;
+    ro.blur_sigma_px = 0.7;
+    ro.noise_sigma = 3;
+    ro.seed = 40 + static_cast<std::uint64_t>(i);
+    const RenderResult r = render_marker_scene(cam, sc, ro, rws);
+    MarkerDetectorConfig cfg;
+    cfg.marker_side_m = sc.marker_side_m;
+    MarkerWorkspace ws;
+    const MarkerDetection unclicked = detect_marker(r.image, cam, cfg, ws);
+    Vec2 centre = Vec2::Zero();
+    for (const Vec2& c : r.corners_px) centre += c / 4;
+    cfg.click_px = centre;
+    ws.reset_tracking();
+    const MarkerDetection d = detect_marker(r.image, cam, cfg, ws);
+    ++n;
+    if (!d.found) {
+      ADD_FAILURE() << "roll " << roll * 180 / M_PI << " deg: " << d.lost_reason;
+      continue;
+    }
+    ++located;
+    if (d.pixel_fit) {
+      ++pixel_fits;
+      EXPECT_FALSE(unclicked.found) << "roll " << roll * 180 / M_PI << " deg: published without a click";
+      if (!unclicked.found) {
+        EXPECT_NE(unclicked.lost_reason.find("without a click"), std::string::npos) << unclicked.lost_reason;
+      }
+    }
+    const TruthError e = compare_to_truth(r.corners_px, r.X_CO, d.corners_px, d.X_CO);
+    corner.push_back(e.corner_px);
+    EXPECT_LT(e.corner_px, 0.35) << "roll " << roll * 180 / M_PI << " deg";
+    EXPECT_LT(e.translation_frac, 0.10) << "roll " << roll * 180 / M_PI << " deg";
+    if (!d.pose_ambiguous) {
+      EXPECT_FALSE(e.wrong()) << "roll " << roll * 180 / M_PI << " deg: a FOUND pose must be right (" << e.rotation_deg
+                              << " deg off; corners " << e.corner_px << " px, " << (d.pixel_fit ? "pixel fit" : "edge lines")
+                              << ", ambiguity ratio " << d.ambiguity_ratio << ")";
+    }
+  }
+  EXPECT_GE(pixel_fits, n / 2) << "the edge lines did these: the test no longer tests the pixel fit";
+  EXPECT_EQ(located, n);
+  std::sort(corner.begin(), corner.end());
+  if (!corner.empty()) std::printf("thin distant square: %d of %d by the pixel fit, corners median %.3f px, worst %.3f px\n", pixel_fits, n,
+                corner[corner.size() / 2], corner.back());
 }
 
 TEST(PoseLmIterations, ConvergedSolvesReportTheirIterationsNotTheMaximum) {

@@ -19,6 +19,10 @@
 //              colour difference), undistorted (exact Brown inverse), total-least-squares
 //              line fit (as the paper 000 §2.2 does for vertices), corners = intersections
 //              of neighbouring lines; two passes. Alternative: cv::cornerSubPix.
+//              A square of at most pixel_fit_max_side_px whose edges leave too little room
+//              for clean scans (or whose blob outline, under the operator's click, is too
+//              ragged to test): a fit of an image model to its pixels (quad_fit.hpp),
+//              published only where the operator clicked or the track predicted it.
 //  5. pose:    estimate_square_pose (pose_lm.hpp) on the undistorted corners.
 // Labels (see marker_types.hpp): corners are ordered clockwise in the image; without a
 // previous detection, label 1 is the corner whose direction from the square's centre is
@@ -57,11 +61,33 @@ struct MarkerDetectorConfig {
   CornerRefinement refinement = CornerRefinement::kEdgeLines;  ///< kEdgeLines is more accurate (see test)
   int find_step_px = 4;             ///< decimation of the full-frame search
   int min_blob_samples = 4;         ///< at find_step_px
-  double min_side_px = 8;           ///< shortest refined side
+  double min_side_px = 5;           ///< shortest refined side
   double border_margin_px = 2;      ///< corners closer than this to the image border → LOST
   double min_solidity = 0.78;       ///< blob samples / lattice count of its convex hull
   double min_quad_hull_ratio = 0.88;///< area of the 4-corner quad / area of the hull
   double max_edge_rms_px = 0.6;     ///< line-fit residual (bent edge = occlusion)
+  /// A square whose shortest side is at most this long, and whose edges leave too little room
+  /// for clean profile scans, gets its corners from a fit of its pixels (quad_fit.hpp).
+  /// 0 = never.
+  double pixel_fit_max_side_px = 20;
+  /// The pixel fit's corners: its own covariance plus this sigma per corner coordinate for
+  /// what its model leaves out (motion blur's box, aliasing), and the pose-ambiguity test
+  /// takes at least this corner sigma. Chosen on the cluttered tuning seeds, where those
+  /// corners are off by 0.10 px rms on sharp images, 0.19 px blurred and 0.3 px under motion
+  /// blur, while the fit alone claims a few hundredths.
+  double pixel_fit_sigma_px = 0.15;
+  /// The pose-ambiguity test's least corner sigma for edge-line corners of a square no longer
+  /// than pixel_fit_max_side_px on its shortest side: on the cluttered tuning seeds they are
+  /// off by 0.1 px (median) where their residuals say 0.02 (few scans; aliasing and blur at
+  /// the corners). Not added to the covariance: on clean renders the lines' own model holds
+  /// (covariance_consistency_test).
+  double small_square_sigma_px = 0.10;
+  /// A pixel fit whose corners are less certain than this (largest sigma, the above
+  /// included) is LOST: on the tuning seeds the one fit beyond it had corners 1.5 px off.
+  double pixel_fit_max_sigma_px = 0.4;
+  /// Nor is a pixel fit narrower than this across (between opposite edges): a square seen
+  /// nearly edge-on, whose blurred tips the fit cannot place.
+  double pixel_fit_min_width_px = 4.0;
   double min_edge_support = 0.75;   ///< fraction of scans with a clean contrast step
   double max_reprojection_rms_px = 0.6;  ///< a clean square fits to ~0.05 px
   double max_split_ratio = 0.2;     ///< another same-colour blob this large, adjacent → LOST

@@ -66,6 +66,12 @@ struct MarkerDetection {
   // Added by the fast detector (marker_detector.hpp); zero/false from other detectors.
   bool tracked = false;              ///< found inside the tracking window (no full-frame search)
   double edge_fit_rms_px = 0;        ///< worst of the four edge-line fit residuals, pixels
+  /// The square was too small for edge lines; its corners come from a fit of its pixels
+  /// (quad_fit.hpp), and edge_fit_rms_px is then the corners' largest standard deviation.
+  bool pixel_fit = false;
+  /// The corners' squared residuals from the fitted square over what their noise model
+  /// expects (about 1 for a square; far above: the corners are not a square's).
+  double square_fit_ratio = 0;
 };
 
 /// The four corners of a square of side `side_m` in frame O, labels 1..4.
