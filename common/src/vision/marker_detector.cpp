@@ -1150,6 +1150,7 @@ bool detect_full(const cv::Mat& img, const CameraIntrinsics& cam, const MarkerDe
       if (inside_quad(passed[k].d.corners_px, *cfg.click_px)) chosen = static_cast<int>(k);
     if (chosen < 0) {
       out.lost_reason = "no square at the operator's click (" + std::to_string(passed.size()) + " elsewhere)";
+      if (!click_reason.empty()) out.lost_reason += ": the clicked one: " + click_reason;
       return false;
     }
   } else if (pred) {
