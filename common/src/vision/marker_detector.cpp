@@ -514,7 +514,7 @@ void set_reason(MarkerDetection& out, const char* fmt, double a = 0, double b = 
   out.lost_reason = buf;
 }
 
-// Whether p lies inside the clockwise quadrilateral q or within `tol_px` of it.
+// Whether p lies inside the clockwise quadrilateral q (tol_px = 0) or within `tol_px` of it.
 bool near_quad(const std::array<Vec2, 4>& q, const Vec2& p, double tol_px) {
   for (int k = 0; k < 4; ++k) {
     const Vec2 e = (q[(k + 1) % 4] - q[k]).normalized();
@@ -1055,12 +1055,6 @@ bool segment_in(const cv::Mat& img, const CameraIntrinsics& cam, const MarkerDet
   return finish(img, cam, cfg, ws, quad, c_in, true, step, pred, out, tm, ragged);
 }
 
-bool inside_quad(const std::array<Vec2, 4>& q, const Vec2& p) {
-  for (int k = 0; k < 4; ++k)
-    if (cross2(q[(k + 1) % 4] - q[k], p - q[k]) < 0) return false;  // clockwise in y-down = positive cross
-  return true;
-}
-
 double quad_area_px(const std::array<Vec2, 4>& q) { return std::abs(polygon_area(q)); }
 
 // Full-frame search: every same-colour blob large enough is a candidate (largest first, at
@@ -1147,7 +1141,7 @@ bool detect_full(const cv::Mat& img, const CameraIntrinsics& cam, const MarkerDe
   int chosen = -1;
   if (cfg.click_px) {
     for (size_t k = 0; k < passed.size(); ++k)
-      if (inside_quad(passed[k].d.corners_px, *cfg.click_px)) chosen = static_cast<int>(k);
+      if (near_quad(passed[k].d.corners_px, *cfg.click_px, 0.0)) chosen = static_cast<int>(k);
     if (chosen < 0) {
       out.lost_reason = "no square at the operator's click (" + std::to_string(passed.size()) + " elsewhere)";
       if (!click_reason.empty()) out.lost_reason += ": the clicked one: " + click_reason;
