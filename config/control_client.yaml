@@ -66,6 +66,8 @@ behaviour:
   jump_reset_after_walking: true   # ...also after the first step (false: before it only; fewer walks to decoys, fewer grasps)
   scale_min_spread_m: 0.12   # once the camera moved this much (rms) seeing the target...
   scale_tolerance: 0.25      # ...estimates that fit another size (|k - 1| above this) are a smaller red square: ignored (0: off)
+  target_min_height_m: 0.5   # the marker's centre above the floor (on a box on a table): sightings lower...
+  target_max_height_m: 1.2   # ...or higher are another red object (both 0: off)
 safety:                      # the safety layer between behaviour and robot (second, looser check)
   joint_margin_deg: 0.0      # commanded joints stay this far inside their limits
   max_step_length_m: 0.35    # longer steps are refused

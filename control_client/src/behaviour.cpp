@@ -178,6 +178,17 @@ bool Behaviour::on_observation(const Observation& obs) {
       ++decoy_observations_;
       return false;
     }
+  // A marker on a box on a table is not on the floor nor above the robot's head; a smaller
+  // red square taken for it is estimated too far along its ray, and so too low or too high.
+  if (const double h = X_WO.translation().z(), lo = cfg_.behaviour.target_min_height_m,
+      hi = cfg_.behaviour.target_max_height_m;
+      hi > lo && (h < lo || h > hi)) {
+    if (height_rejected_++ == 0)
+      log::warn("behaviour: a square {:.2f} m above the floor, {:.2f} m away, ignored: the marker is {:.2f}-{:.2f} m "
+                "high (behaviour.target_*_height_m; counted, logged once)",
+                h, X_BO.translation().head<2>().norm(), lo, hi);
+    return false;
+  }
   if (state_ == BehaviourState::kWaitTarget && cfg_.search.survey && survey_leg_ < 3) {
     // Surveying: every sighting is a candidate; the nearest (largest in the image) wins.
     const double range = obs.X_CO.translation().norm();
@@ -213,7 +224,18 @@ bool Behaviour::on_observation(const Observation& obs) {
   if (jump || !X_WO_) {  // a new target: its scale is checked from here
     scale_c_W_.clear();
     scale_p_W_.clear();
+    // The table the earlier target stood on is still there.
+    if (near_face_W_) {
+      remembered_tables_W_.push_back(*near_face_W_);
+      log::info("behaviour: the estimate moves {:.2f} m to another square; the earlier target's table at ({:.2f}, {:.2f}) m "
+                "is remembered and kept clear of",
+                X_WO_ ? (X_WO.translation() - X_WO_->translation()).norm() : 0.0, near_face_W_->translation().x(),
+                near_face_W_->translation().y());
+      if (log_) log_->write(merged("remembered_table", json{{"X_WF", pose_json(*near_face_W_)}}));
+      near_face_W_.reset();
+    }
   }
+  if (X_BO.translation().head<2>().norm() <= cfg_.walk.normal_trust_near_m) near_face_W_ = rs.X_WB * face_pose(X_BO);
   X_BO_last_ = X_BO;
   X_WO_ = X_WO;
   last_obs_t_ = obs.t_s;
@@ -255,6 +277,7 @@ bool Behaviour::reject_if_decoy() {
     if (log_) log_->write(merged("command", json{{"command", "stop_walking"}, {"why", "decoy"}}));
   }
   X_WO_.reset();
+  near_face_W_.reset();  // its estimates were k times too far: no table where they put it
   obs_count_ = 0;
   averaging_.clear();
   scale_c_W_.clear();
@@ -271,6 +294,7 @@ void Behaviour::tick(double t_s) {
   const RobotState rs = robot_.read();
   history_.record(rs);
   q_arm_now_ = rs.q_arm;
+  X_WB_now_ = rs.X_WB;
   const bool fresh = obs_count_ > 0 && t_ - last_obs_t_ <= cfg_.behaviour.freshness_s;
 
   // A safe stop below (the safety layer detected a fall): the robot takes no more commands;

@@ -69,7 +69,9 @@ Behaviour::StepPlan Behaviour::plan_step(const Pose& X_BO) const {
   // The table: never end a step with the body nearer the face plane than min_face_distance
   // (within a table's width of the box) — the box stands at the table's front edge.
   const Vec2 p_end = control::step_displacement(plan.step).translation().head<2>();
-  if (!clear_of_table(X_BF, p_end) || !arm_clear_while_stepping(X_BF, plan.step)) plan.blocked = true;
+  if (!clear_of_table(X_BF, p_end) || !arm_clear_while_stepping(X_BF, plan.step) ||
+      !clear_of_remembered_tables(plan.step))
+    plan.blocked = true;
   // Walked past it: the box is no longer ahead of the body (no forward arc gets there).
   if (p_box.x() < 0.5 * cfg_.grasp.stand_x_m) plan.blocked = true;
   if (plan.blocked && dist <= cfg_.walk.fine_zone_m) plan.fine = fine_step(X_BF, plan.p_goal, psi);
@@ -108,6 +110,15 @@ bool Behaviour::arm_clear_while_stepping(const Pose& X_BF, const StepCommand& st
   return true;
 }
 
+bool Behaviour::clear_of_remembered_tables(const StepCommand& step) const {
+  const Vec2 p_end = control::step_displacement(step).translation().head<2>();
+  for (const Pose& X_WF : remembered_tables_W_) {
+    const Pose X_BF = X_WB_now_.inverse() * X_WF;
+    if (!clear_of_table(X_BF, p_end) || !arm_clear_while_stepping(X_BF, step)) return false;
+  }
+  return true;
+}
+
 bool Behaviour::within_table_top(const Vec3& p_O) const {
   // Behind the marked face and below the box's bottom face (the table top), with clearance.
   const double c = cfg_.grasp.table_clearance_m;
@@ -138,7 +149,7 @@ std::optional<StepCommand> Behaviour::fine_step(const Pose& X_BF, const Vec2& p_
     if (std::abs(s.lateral_m) < w.min_step_m) s.lateral_m = 0.0;
     if (std::abs(s.length_m) < w.min_step_m && s.lateral_m == 0.0) continue;  // nothing worth a step
     if (clear_of_table(X_BF, control::step_displacement(s).translation().head<2>()) &&
-        arm_clear_while_stepping(X_BF, s))
+        arm_clear_while_stepping(X_BF, s) && clear_of_remembered_tables(s))
       return s;
   }
   return std::nullopt;
@@ -301,8 +312,9 @@ void Behaviour::approach_tick(const RobotState& rs) {
   }
   if (plan.blocked) {
     set_state(BehaviourState::kUnreachable,
-              fmt::format("the next step would bring the body within {:.2f} m of the box's face (the table) or the box "
-                          "is no longer ahead; no grasp: {}", cfg_.walk.min_face_distance_m, d.reason));
+              fmt::format("the next step would bring the body within {:.2f} m of the box's face (the table){} or the "
+                          "box is no longer ahead; no grasp: {}", cfg_.walk.min_face_distance_m,
+                          remembered_tables_W_.empty() ? "" : " or of an earlier target's table", d.reason));
     return;
   }
   if (plan.behind) {

@@ -137,6 +137,10 @@ void ClientConfig::validate(const std::string& source) const {
   need(grasp.stand_x_m > 0, "grasp.stand_x_m", grasp.stand_x_m, "a number > 0");
   need(behaviour.tick_hz >= 10 && behaviour.tick_hz <= 2000, "behaviour.tick_hz", behaviour.tick_hz,
        "a number in [10, 2000]");
+  need(behaviour.target_max_height_m > behaviour.target_min_height_m ||
+           (behaviour.target_max_height_m == 0 && behaviour.target_min_height_m == 0),
+       "behaviour.target_max_height_m", behaviour.target_max_height_m,
+       "a number > behaviour.target_min_height_m (both 0 turn the height check off)");
   need(grasp.squeeze_m < box.width_m, "grasp.squeeze_m", grasp.squeeze_m, "a number < box.width_m");
   need(box.width_m + grasp.options.finger_clearance_m <= 0.080, "box.width_m", box.width_m,
        "a box that fits the gripper (width + grasp.finger_clearance_m <= 0.080 m)");
@@ -231,6 +235,8 @@ ClientConfig parse_client_config(const std::string& yaml_text, const std::string
       {"jump_reset_after_walking", [&](N n, K k) { c.behaviour.jump_reset_after_walking = p.boolean(n, k); }},
       {"scale_min_spread_m", [&](N n, K k) { c.behaviour.scale_min_spread_m = p.positive(n, k); }},
       {"scale_tolerance", [&](N n, K k) { c.behaviour.scale_tolerance = p.non_negative(n, k); }},
+      {"target_min_height_m", [&](N n, K k) { c.behaviour.target_min_height_m = p.non_negative(n, k); }},
+      {"target_max_height_m", [&](N n, K k) { c.behaviour.target_max_height_m = p.non_negative(n, k); }},
   };
   Readers safety{
       {"joint_margin_deg", [&](N n, K k) { c.safety.joint_margin_rad = control::deg2rad(p.non_negative(n, k)); }},

@@ -200,6 +200,16 @@ TEST(Behaviour, AnotherRedObjectFarFromTheEstimateIsIgnored) {
   EXPECT_LT((sim.behaviour->X_WO_estimate()->translation() - sim.vision.X_WO.translation()).norm(), 0.1);
 }
 
+/// Reports another red square at X_WO_other when it is in the camera's view (30 x 23 deg).
+void see_other_object(Sim& sim, const Pose& X_WO_other, double t) {
+  const RobotState rs = sim.robot->read();
+  const Pose X_WC = rs.X_WB * control::camera_in_pelvis(sim.desc, rs.q_neck[0], rs.q_neck[1]);
+  const Pose X_CO = X_WC.inverse() * X_WO_other;
+  const Vec3 p = X_CO.translation();
+  if (p.z() > 0.1 && std::abs(p.x() / p.z()) < std::tan(deg2rad(30)) && std::abs(p.y() / p.z()) < std::tan(deg2rad(23)))
+    sim.behaviour->on_observation({t, X_CO, 0});
+}
+
 // After two steps the true marker goes out of view for good and, 4 s later (past
 // jump_reset_s), another red object 1.5 m beside the box is seen steadily: the robot, which
 // has walked towards its estimate, does not take it (it ends LOST, never walking to it);
@@ -216,12 +226,7 @@ double walk_towards_decoy_after_search(bool reset_after_walking, Sim& sim) {
     sim.vision.blind = true;
     if (t < blind_from + 4.0 || t < next) return;
     next = t + 0.1;
-    const RobotState rs = sim.robot->read();
-    const Pose X_WC = rs.X_WB * control::camera_in_pelvis(sim.desc, rs.q_neck[0], rs.q_neck[1]);
-    const Pose X_CO = X_WC.inverse() * X_WO_other;
-    const Vec3 p = X_CO.translation();
-    if (p.z() > 0.1 && std::abs(p.x() / p.z()) < std::tan(deg2rad(30)) && std::abs(p.y() / p.z()) < std::tan(deg2rad(23)))
-      sim.behaviour->on_observation({t, X_CO, 0});
+    see_other_object(sim, X_WO_other, t);
   });
   EXPECT_GT(blind_from, 0.0);
   // How far the pelvis went towards the other object (its y), from where it stood when blinded.
@@ -244,6 +249,59 @@ TEST(Behaviour, WithJumpResetAfterWalkingAFarSightingAfterASearchIsTaken) {
   ASSERT_TRUE(sim.behaviour->X_WO_estimate());
   EXPECT_GT(sim.behaviour->X_WO_estimate()->translation().y(), 1.0) << "the estimate moved to the other object";
   EXPECT_GT(y, 0.05) << "walked towards the other object";
+}
+
+// A red square half the marker's side, seen as if it were the marker, lies twice as far
+// along its ray: looked at from the head, below the table it stands on. The height check
+// ignores it before the robot takes a step; with the check off the robot walks towards it.
+int steps_towards_a_smaller_square(bool height_check, Sim& sim) {
+  if (!height_check) sim.cfg.behaviour.target_min_height_m = sim.cfg.behaviour.target_max_height_m = 0.0;
+  sim.vision.scale = 2.0;
+  sim.start(box_at(1.0, 0.0, kTableZ), 0.0);
+  sim.run(20.0);
+  return sim.behaviour->steps_commanded();
+}
+
+TEST(Behaviour, ASmallerRedSquareIsIgnoredForTheHeightItsPoseWouldHave) {
+  Sim checked, unchecked;
+  EXPECT_EQ(steps_towards_a_smaller_square(true, checked), 0) << checked.behaviour->reason();
+  EXPECT_GT(checked.behaviour->heights_rejected(), 10u);
+  EXPECT_FALSE(checked.behaviour->X_WO_estimate());
+  EXPECT_GT(steps_towards_a_smaller_square(false, unchecked), 0);
+  EXPECT_EQ(unchecked.behaviour->heights_rejected(), 0u);
+}
+
+// The robot walks to within 0.75 m of the box; then the marker is out of view for good, and
+// 4 s later another red square beyond the box's table is seen steadily. The jump reset
+// takes it (jump_reset_after_walking, the default), but the table the first target stood on
+// is remembered: no step brings the body within walking.min_face_distance_m of it.
+TEST(Behaviour, AfterTheEstimateJumpsTheEarlierTargetsTableIsKeptClearOf) {
+  Sim sim;
+  sim.start(box_at(1.3, 0.0, kTableZ), 0.0);
+  Pose X_WO_other = sim.vision.X_WO;
+  X_WO_other.translation() += Vec3(1.5, 0.3, 0.0);
+  const double x_face = sim.vision.X_WO.translation().x();
+  double blind_from = -1.0, next = 0.0, nearest_to_face = 1e9;
+  sim.run(200.0, [&](double t) {
+    const RobotState rs = sim.robot->read();
+    if (blind_from >= 0) nearest_to_face = std::min(nearest_to_face, x_face - rs.X_WB.translation().x());
+    if (blind_from < 0 && rs.standing_still && sim.behaviour->steps_commanded() > 0 &&
+        (sim.p_W_box - rs.X_WB.translation()).head<2>().norm() < 0.75)
+      blind_from = t;
+    if (blind_from < 0) return;
+    sim.vision.blind = true;
+    if (t < blind_from + 4.0 || t < next) return;
+    next = t + 0.1;
+    see_other_object(sim, X_WO_other, t);
+  });
+  ASSERT_GT(blind_from, 0.0);
+  ASSERT_TRUE(sim.behaviour->X_WO_estimate());
+  EXPECT_GT(sim.behaviour->X_WO_estimate()->translation().x(), x_face + 1.0) << "the estimate moved to the other square";
+  ASSERT_EQ(sim.behaviour->remembered_tables_W().size(), 1u);
+  EXPECT_NEAR(sim.behaviour->remembered_tables_W()[0].translation().x(), x_face, 0.01);
+  EXPECT_GE(nearest_to_face, sim.cfg.walk.min_face_distance_m - 0.01) << "walked into the first target's table";
+  EXPECT_EQ(sim.behaviour->state(), BehaviourState::kUnreachable) << sim.behaviour->reason();
+  EXPECT_TRUE(sim.robot->read().standing_still);
 }
 
 TEST(Behaviour, ContinuousModeReplansAtStepBoundariesAndGrasps) {
@@ -272,6 +330,7 @@ void expect_unreachable_in_front(Sim& sim) {
 
 TEST(Behaviour, BoxAboveTheHeadEndsUnreachableStandingInFront) {
   Sim sim;
+  sim.cfg.behaviour.target_max_height_m = 2.0;  // a lab whose boxes may be up there
   sim.start(box_at(1.2, 20.0, kPelvisHeight + 0.62 + 0.3), deg2rad(20.0));
   sim.run(300.0);
   expect_unreachable_in_front(sim);
@@ -279,6 +338,7 @@ TEST(Behaviour, BoxAboveTheHeadEndsUnreachableStandingInFront) {
 
 TEST(Behaviour, BoxTooLowEndsUnreachableStandingInFront) {
   Sim sim;
+  sim.cfg.behaviour.target_min_height_m = 0.2;  // a lab whose boxes may be down there
   sim.start(box_at(1.2, 20.0, kPelvisHeight - 0.35), deg2rad(20.0));
   sim.run(300.0);
   expect_unreachable_in_front(sim);
@@ -481,6 +541,7 @@ TEST(Behaviour, GripperNeverClosesWhenTheArmDoesNotReachTheVerifiedGrasp) {
 TEST(Behaviour, GripperNeverClosesWhenDecideGraspDidNotVerify) {
   // Below the arm's workspace wherever the robot stands: it walks but must never reach or close.
   Sim sim;
+  sim.cfg.behaviour.target_min_height_m = 0.2;  // a lab whose boxes may be down there
   sim.start(box_at(1.0, -10.0, kPelvisHeight - 0.30), deg2rad(-10.0));
   bool reached = false;
   sim.run(300.0, [&](double) { reached |= sim.behaviour->state() == BehaviourState::kReach; });

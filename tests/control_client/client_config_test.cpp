@@ -58,6 +58,8 @@ TEST(ClientConfig, ShippedFileLoadsAndMatchesTheDefaults) {
   EXPECT_DOUBLE_EQ(c.safety.max_clock_lead_s, d.safety.max_clock_lead_s);
   EXPECT_DOUBLE_EQ(c.safety.min_position_sigma_m, d.safety.min_position_sigma_m);
   EXPECT_DOUBLE_EQ(c.safety.min_rotation_sigma_rad, d.safety.min_rotation_sigma_rad);
+  EXPECT_DOUBLE_EQ(c.behaviour.target_min_height_m, d.behaviour.target_min_height_m);
+  EXPECT_DOUBLE_EQ(c.behaviour.target_max_height_m, d.behaviour.target_max_height_m);
 }
 
 TEST(ClientConfig, ReadsValuesAndConvertsDegrees) {
@@ -99,6 +101,10 @@ TEST(ClientConfig, CrossFieldChecksNameTheKey) {
   EXPECT_THAT(error_of("walking: {max_side_step_m: 0.12}\nsafety: {max_side_step_m: 0.1}\n"),
               HasSubstr("safety.max_side_step_m"));
   EXPECT_THAT(error_of("safety: {max_back_step_m: 0.3}\n"), HasSubstr("safety.max_back_step_m"));
+  EXPECT_THAT(error_of("behaviour: {target_min_height_m: 1.0, target_max_height_m: 0.9}\n"),
+              HasSubstr("behaviour.target_max_height_m: expected a number > behaviour.target_min_height_m (both 0 turn "
+                        "the height check off), got 0.9"));
+  EXPECT_EQ(error_of("behaviour: {target_min_height_m: 0, target_max_height_m: 0}\n"), "(no error)");
 }
 
 TEST(ClientConfig, MissingFileNamesThePath) {

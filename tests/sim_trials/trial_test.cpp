@@ -62,15 +62,21 @@ TEST(Trial, ANearBoxBelowTheViewIsFoundAndReachedWithCorrectiveSteps) {
   }
 }
 
-// Without the survey the same placement ends in the table (the decoy wins): the test
-// above depends on it, not on luck.
+// Without the survey and without the height check the same placement ends in the table
+// (the decoy wins): the test above depends on them, not on luck. The wall's decoy, taken
+// for the marker, lies too high or too low for a box on a table (behaviour.target_*_height_m),
+// so the height check alone is enough here too.
 TEST(Trial, WithoutTheSurveyTheDecoyIsTrackedInstead) {
   TrialSpec spec;
   spec.world = trial_world(1, 40, 10.0);
   spec.latency = ObservationLatency{0, 0, 0};
   spec.client.search.survey = false;
+  spec.client.behaviour.target_min_height_m = spec.client.behaviour.target_max_height_m = 0.0;
   const TrialResult r = run_trial(control::suralp_description(), spec);
   EXPECT_NE(r.outcome.kind, OutcomeKind::kGrasped) << r.outcome.detail;
+  spec.client.behaviour = control_client::BehaviourConfig{};
+  const TrialResult checked = run_trial(control::suralp_description(), spec);
+  EXPECT_EQ(checked.outcome.kind, OutcomeKind::kGrasped) << checked.outcome.detail;
 }
 
 }  // namespace

@@ -105,7 +105,7 @@ class Behaviour {
   /// behaviour has seen, interpolated), so the latency between capture and arrival does
   /// not turn the neck's or the pelvis's motion into the object's.
   /// Returns whether the observation was taken as the target's (false: ignored by the jump
-  /// gate, as a known decoy, or as the one that revealed a decoy).
+  /// gate, as a known decoy, as the one that revealed a decoy, or for its height).
   bool on_observation(const Observation& obs);
   /// The robot at `t_s` as the behaviour saw it (RobotStateHistory); the robot now when
   /// it has seen nothing yet.
@@ -133,6 +133,8 @@ class Behaviour {
   int steps_commanded() const { return steps_commanded_; }
   /// Observations ignored by the jump gate (behaviour.jump_gate_m).
   std::uint64_t jumps_rejected() const { return jumps_rejected_; }
+  /// Observations ignored for their height above the floor (behaviour.target_*_height_m).
+  std::uint64_t heights_rejected() const { return height_rejected_; }
   /// Targets found to be another size than the marker (behaviour.scale_tolerance), and the
   /// observations of them ignored since.
   int decoys_found() const { return static_cast<int>(decoys_.size()); }
@@ -141,6 +143,8 @@ class Behaviour {
   const std::optional<control::GraspDecision>& last_decision() const { return decision_; }
   /// Latest estimate of the marker in the world frame (odometry W), when seen.
   const std::optional<Pose>& X_WO_estimate() const { return X_WO_; }
+  /// Faces (W) of earlier targets seen from near, whose tables every step keeps clear of.
+  const std::vector<Pose>& remembered_tables_W() const { return remembered_tables_W_; }
   /// The box the marker is on, as configured (box.*).
   const control::BoxDimensions& box() const { return cfg_.box; }
   const ClientConfig& config() const { return cfg_; }
@@ -169,6 +173,9 @@ class Behaviour {
   /// Whether a body position p_end (B) keeps walk.min_face_distance_m off the face plane
   /// of the face X_BF within the table's half width.
   bool clear_of_table(const Pose& X_BF, const Vec2& p_end) const;
+  /// Whether a step keeps the body and the arm clear of the tables of earlier targets
+  /// (remembered_tables_W_), at the robot's pose now.
+  bool clear_of_remembered_tables(const StepCommand& step) const;
   /// Whether the arm, as it is now, stays off the table top while the body makes `step`
   /// (sampled along it, with the gait's sideways sway), for the marked face at X_BF.
   bool arm_clear_while_stepping(const Pose& X_BF, const StepCommand& step) const;
@@ -204,6 +211,7 @@ class Behaviour {
   double last_obs_t_ = -1e9;
   std::uint64_t obs_count_ = 0;
   std::uint64_t jumps_rejected_ = 0;
+  std::uint64_t height_rejected_ = 0;
   std::optional<Pose> X_WO_;          ///< from the newest observation
   /// The current target's camera centres and position estimates (W), 2 cm of camera motion
   /// apart, for the scale check; the decoys it found.
@@ -221,6 +229,12 @@ class Behaviour {
   int steps_commanded_ = 0;
   int fine_steps_ = 0;                ///< corrective back/side steps taken
   Vec6d q_arm_now_ = Vec6d::Zero();   ///< the arm at the last tick (for the step checks)
+  Pose X_WB_now_ = Pose::Identity();  ///< the pelvis at the last tick (for the remembered tables)
+  /// The current target's face (W) once seen from within walk.normal_trust_near_m; when the
+  /// estimate jumps to another target, it is kept in remembered_tables_W_: a table does not
+  /// vanish because the marker was lost from view, and the robot never walks into it.
+  std::optional<Pose> near_face_W_;
+  std::vector<Pose> remembered_tables_W_;
   double last_step_t_ = 0.0;          ///< when the last step was commanded (or APPROACH began)
   bool boundary_planned_ = false;
   bool stop_requested_ = false;

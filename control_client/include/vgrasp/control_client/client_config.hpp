@@ -111,6 +111,12 @@ struct BehaviourConfig {
   /// ...a target whose estimates fit a scale k with |k - 1| above this (and above 3 sigma)
   /// is not the marker (the red decoys are 0.25-0.65 of its side: k = 1.5-4); 0 disables.
   double scale_tolerance = 0.25;
+  /// Where the marker's centre can be above the floor (W's z = 0 is the floor the robot
+  /// stands on): a box on a table. A sighting outside is not the marker: a red object on the
+  /// floor, or a smaller red square, whose pose at the marker's size lies k times too far
+  /// along its ray (below a table seen from above, above it seen from below). Both 0: off.
+  double target_min_height_m = 0.5;
+  double target_max_height_m = 1.2;
 };
 
 struct ClientConfig {
