@@ -85,12 +85,18 @@ if(NOT VGRASP_COMMON_ONLY)
 endif()
 
 if(NOT VGRASP_COMMON_ONLY AND EXISTS /usr/bin/python3)
+  # The tests' fault-injecting proxy as a process (between network namespaces).
+  add_executable(fault_proxy ${CMAKE_CURRENT_SOURCE_DIR}/support/fault_proxy_main.cpp)
+  target_link_libraries(fault_proxy PRIVATE CLI11::CLI11 Threads::Threads)
   # The main job's closed loop: robot_sim, vision_server and control_client as three
-  # processes on loopback (lockstep clock), asserting the judge's outcome.
-  foreach(scenario easy physics unreachable kill_vision restart_vision secured)
+  # processes on loopback (lockstep clock), asserting the judge's outcome; two_machines puts
+  # the control client in another network namespace, behind the fault proxy (skipped, exit
+  # 77, without root and iproute2).
+  foreach(scenario easy physics unreachable kill_vision restart_vision secured two_machines)
     add_test(NAME closed_loop_${scenario}
       COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/sim/closed_loop_test.py ${PROJECT_BINARY_DIR} ${scenario})
-    set_tests_properties(closed_loop_${scenario} PROPERTIES LABELS integration TIMEOUT 300 RUN_SERIAL TRUE)
+    set_tests_properties(closed_loop_${scenario} PROPERTIES LABELS integration TIMEOUT 300 RUN_SERIAL TRUE
+      SKIP_RETURN_CODE 77)
   endforeach()
 endif()
 

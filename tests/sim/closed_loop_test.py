@@ -20,11 +20,20 @@
                the vision server a control client): GRASPED; and before it, a control
                client that presents the vision server's token to robot_sim is refused,
                says so at error level, and never moves the robot
+  two_machines the secured setup on two machines: robot_sim and the vision server in one
+               network namespace, the control client in another, joined by a veth pair;
+               the servers bound to their veth address, TLS verified against that IP in
+               the certificate, the tokens required (a client without one is refused),
+               and the observations through the fault proxy (delay, jitter, fragments,
+               connections reset mid-stream): GRASPED; prints the observations' latency
+               and the frames lost. Needs root and iproute2 (exit 77, skipped, without);
+               the namespaces are removed whatever happens.
 Usage: closed_loop_test.py BUILD_DIR SCENARIO
 """
 import json
 import os
 import re
+import shutil
 import signal
 import socket
 import subprocess
@@ -60,12 +69,77 @@ def events(path):
         return [json.loads(line) for line in f if line.strip()]
 
 
+class Machines:
+    """Two network namespaces joined by a veth pair: the robot's machine (robot_sim, the
+    vision server, the fault proxy) at .1 and the operator's (the control client) at .2."""
+
+    def __init__(self):
+        tag = os.getpid() % 100000
+        self.robot_ns, self.client_ns = f"vgr{tag}", f"vgc{tag}"
+        subnet = 1 + os.getpid() % 250
+        self.robot_ip, self.client_ip = f"10.231.{subnet}.1", f"10.231.{subnet}.2"
+        self.made = []
+        try:
+            for ns in (self.robot_ns, self.client_ns):
+                self.ip("netns", "add", ns)
+                self.made.append(ns)
+                self.ip("-n", ns, "link", "set", "lo", "up")
+            self.ip("link", "add", f"{self.robot_ns}a", "netns", self.robot_ns, "type", "veth",
+                    "peer", "name", f"{self.client_ns}b", "netns", self.client_ns)
+            for ns, dev, addr in ((self.robot_ns, f"{self.robot_ns}a", self.robot_ip),
+                                  (self.client_ns, f"{self.client_ns}b", self.client_ip)):
+                self.ip("-n", ns, "addr", "add", addr + "/30", "dev", dev)
+                self.ip("-n", ns, "link", "set", dev, "up")
+        except BaseException:
+            self.remove()
+            raise
+
+    @staticmethod
+    def ip(*args):
+        r = subprocess.run(["ip", *args], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        if r.returncode != 0:
+            raise RuntimeError("ip " + " ".join(args) + ": " + r.stdout.strip())
+
+    def on_robot(self, cmd):
+        return ["ip", "netns", "exec", self.robot_ns] + cmd
+
+    def on_client(self, cmd):
+        return ["ip", "netns", "exec", self.client_ns] + cmd
+
+    def remove(self):
+        for ns in self.made:  # deleting a namespace deletes its end of the veth pair, and the pair
+            subprocess.run(["ip", "netns", "del", ns], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        self.made = []
+
+
 def main():
     build, scenario = sys.argv[1], sys.argv[2]
+    machines = None
+    if scenario == "two_machines":
+        if os.geteuid() != 0 or shutil.which("ip") is None:
+            print("SKIP: two_machines needs root and iproute2 (network namespaces)")
+            sys.exit(77)
+        try:
+            machines = Machines()
+        except RuntimeError as e:
+            print(f"SKIP: no network namespaces here: {e}")
+            sys.exit(77)
+    try:
+        run(build, scenario, machines)
+    finally:
+        if machines:
+            machines.remove()
+
+
+def run(build, scenario, machines):
     work = tempfile.mkdtemp(prefix=f"vgrasp-closed-loop-{scenario}-")
+    host = machines.robot_ip if machines else "127.0.0.1"
+    on_robot = machines.on_robot if machines else (lambda cmd: cmd)
+    on_client = machines.on_client if machines else (lambda cmd: cmd)
     sim_args = {"easy": ["--distance", "1.0", "--bearing-deg", "10"],
                 "physics": ["--distance", "1.0", "--bearing-deg", "10", "--physics", "mujoco"],
                 "secured": ["--distance", "1.0", "--bearing-deg", "10"],
+                "two_machines": ["--distance", "1.0", "--bearing-deg", "10"],
                 "unreachable": ["--distance", "1.0", "--bearing-deg", "0", "--table-height", "1.05"],
                 "kill_vision": ["--distance", "2.0", "--bearing-deg", "0"],
                 "restart_vision": ["--distance", "1.3", "--bearing-deg", "5"]}[scenario]
@@ -73,11 +147,14 @@ def main():
     logs = {n: open(os.path.join(work, n + ".log"), "w") for n in ("sim", "vision", "client")}
     # secured: a test PKI and one token per role; every server requires both.
     sim_sec, vision_sec, vision_src_sec, client_sec, robot_sec = [], [], [], [], []
-    if scenario == "secured":
+    secured = scenario in ("secured", "two_machines")
+    if secured:
         here = os.path.dirname(os.path.abspath(__file__))
         pki = os.path.join(work, "pki")
-        subprocess.run([os.path.join(here, "..", "..", "scripts", "make-certs"), pki], check=True,
-                       stdout=subprocess.DEVNULL)
+        # The server certificate names the robot machine's address (two_machines): the
+        # clients verify it against the IP they connect to.
+        subprocess.run([os.path.join(here, "..", "..", "scripts", "make-certs"), pki] + ([host] if machines else []),
+                       check=True, stdout=subprocess.DEVNULL)
         tok = {}
         for role in ("control_client", "vision_server"):
             tok[role] = os.path.join(work, role + ".token")
@@ -94,9 +171,10 @@ def main():
         vision_src_sec = client_files("source-") + ["--source-auth-token-file", tok["vision_server"]]
         client_sec = client_files("") + ["--auth-token-file", tok["control_client"]]
         robot_sec = client_files("robot-") + ["--robot-auth-token-file", tok["control_client"]]
-    sim = subprocess.Popen([f"{build}/sim/robot_sim", "--clock", "lockstep", "--port", "0", "--event-log", ev_path,
-                            "--report", work, "--exit-on-outcome", "--linger", "0.5", "--time-limit", "120"]
-                           + sim_args + sim_sec,
+    bind = ["--bind", host] if machines else []
+    sim = subprocess.Popen(on_robot([f"{build}/sim/robot_sim", "--clock", "lockstep", "--port", "0", "--event-log", ev_path,
+                                     "--report", work, "--exit-on-outcome", "--linger", "0.5", "--time-limit", "120"]
+                                    + bind + sim_args + sim_sec),
                            stdout=logs["sim"], stderr=subprocess.STDOUT)
     procs = [sim]
     try:
@@ -105,23 +183,47 @@ def main():
         with socket.socket() as s:
             s.bind(("127.0.0.1", 0))
             fixed_port = s.getsockname()[1]
-        vision_cmd = [f"{build}/vision_server/vision_server", "--source", f"sim://127.0.0.1:{sim_port}",
-                      "--port", str(fixed_port if scenario == "restart_vision" else 0), "--marker-side", "0.05"] \
-            + vision_sec + vision_src_sec
+        vision_cmd = on_robot([f"{build}/vision_server/vision_server", "--source", f"sim://{host}:{sim_port}",
+                               "--port", str(fixed_port if scenario == "restart_vision" else 0), "--marker-side", "0.05"]
+                              + bind + vision_sec + vision_src_sec)
         vision = subprocess.Popen(vision_cmd, stdout=logs["vision"], stderr=subprocess.STDOUT)
         procs.append(vision)
         vision_port = wait_port(os.path.join(work, "vision.log"), vision, "vision_server")
+        # two_machines: the observations cross the fault proxy on the robot's machine, which
+        # delays each piece 15 +- 10 ms, splits the stream into pieces of up to 700 bytes and
+        # resets each connection after 60-120 kB (a flaky link: the client reconnects).
+        proxy = None
+        if machines:
+            logs["proxy"] = open(os.path.join(work, "proxy.log"), "w")
+            proxy = subprocess.Popen(on_robot([f"{build}/tests/fault_proxy", "--listen", f"{host}:0",
+                                               "--upstream", f"{host}:{vision_port}", "--delay-ms", "15",
+                                               "--jitter-ms", "10", "--chunk-max", "700",
+                                               "--cut-min-bytes", "60000", "--cut-max-bytes", "120000"]),
+                                     stdout=logs["proxy"], stderr=subprocess.STDOUT)
+            procs.append(proxy)
+            vision_port = wait_port(os.path.join(work, "proxy.log"), proxy, "fault_proxy")
         # kill_vision walks continuously: two steps queued at a time, so only the behaviour's
         # freshness check (not the lack of a new plan) can stop the robot.
         config = os.path.join(work, "client.yaml")
         with open(config, "w") as f:
             f.write("walking:\n  mode: %s\n" % ("continuous" if scenario == "kill_vision" else "single_step"))
-        if scenario == "secured":
+        if machines:
+            # From the other machine, a client without a token is refused by both servers.
+            tokenless = subprocess.run(
+                on_client([f"{build}/control_client/control_client", "--server", f"{host}:{vision_port}",
+                           "--robot", f"sim://{host}:{sim_port}", "--duration", "2", "--quiet-observations"]
+                          + client_files("") + client_files("robot-")),
+                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=30)
+            if tokenless.stdout.count("authentication required: Hello carries no auth_token") < 2:
+                fail("a client without a token was not refused by both servers:\n" + tokenless.stdout)
+            if any(e["kind"] == "master_connected" for e in events(ev_path)):
+                fail("the client without a token became the robot's master")
+        if secured:
             # The vision server's token does not make its holder the robot's master.
             pretender = subprocess.run(
-                [f"{build}/control_client/control_client", "--server", f"127.0.0.1:{vision_port}",
-                 "--robot", f"sim://127.0.0.1:{sim_port}", "--duration", "2", "--quiet-observations"]
-                + client_sec + client_files("robot-") + ["--robot-auth-token-file", tok["vision_server"]],
+                on_client([f"{build}/control_client/control_client", "--server", f"{host}:{vision_port}",
+                           "--robot", f"sim://{host}:{sim_port}", "--duration", "2", "--quiet-observations"]
+                          + client_sec + client_files("robot-") + ["--robot-auth-token-file", tok["vision_server"]]),
                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=30)
             if "refused by the server: UNAUTHENTICATED: authentication failed: this auth_token is for role " \
                "vision_server, the Hello says control_client" not in pretender.stdout:
@@ -130,11 +232,12 @@ def main():
                 fail("the refusal was not logged at error level")
             if any(e["kind"] == "master_connected" for e in events(ev_path)):
                 fail("the pretender became the robot's master")
-        client = subprocess.Popen([f"{build}/control_client/control_client", "--config", config,
-                                   "--server", f"127.0.0.1:{vision_port}",
-                                   "--robot", f"sim://127.0.0.1:{sim_port}", "--lockstep", "--exit-when-done",
-                                   "--quiet-observations", "--run-log", os.path.join(work, "run_log.jsonl")]
-                                  + client_sec + robot_sec,
+        client = subprocess.Popen(on_client([f"{build}/control_client/control_client", "--config", config,
+                                             "--server", f"{host}:{vision_port}",
+                                             "--robot", f"sim://{host}:{sim_port}", "--lockstep", "--exit-when-done",
+                                             "--print-all" if machines else "--quiet-observations",
+                                             "--run-log", os.path.join(work, "run_log.jsonl")]
+                                            + client_sec + robot_sec),
                                   stdout=logs["client"], stderr=subprocess.STDOUT)
         procs.append(client)
 
@@ -193,6 +296,38 @@ def main():
             if outcome["outcome"] != "grasped":
                 fail("expected the run to resume and the grasp to succeed after the restart")
             print(f"vision server gone at t={gone[0]:.2f} s, back at t={back[0]:.2f} s (robot time); grasped")
+        elif scenario == "two_machines":
+            if outcome["outcome"] != "grasped" or client_rc != 0 or sim_rc != 0:
+                fail("expected the grasp to succeed across the two machines, both processes exiting 0")
+            proxy.send_signal(signal.SIGTERM)
+            proxy.wait(timeout=10)
+            logs["proxy"].flush()
+            stats = re.search(r"(\d+) connections accepted, (\d+) reset mid-stream", open(os.path.join(work, "proxy.log")).read())
+            if not stats or int(stats.group(2)) < 1:
+                fail("the fault proxy reset no connection: the run did not see the flaky link")
+            client_log = open(os.path.join(work, "client.log")).read()
+            # The control client reaches robot_sim directly over the veth, the vision server
+            # through the proxy (which connects from the robot's own address).
+            for name, peer in (("sim", machines.client_ip), ("vision", host)):
+                if not re.search(re.escape(peer) + r":\d+ connected: control_client .*TLSv1.*peer certificate CN=",
+                                 open(os.path.join(work, name + ".log")).read()):
+                    fail(f"{name}: no TLS session with a client certificate from the control client ({peer})")
+            m = re.search(r"shutting down \(behaviour ended\): (\d+) observations.*?(\d+) connections", client_log)
+            if not m:
+                fail("no observation summary in the control client's log")
+            received, connections = int(m.group(1)), int(m.group(2))
+            if connections < 2:
+                fail(f"the control client connected {connections} time(s) to the vision server; the proxy reset "
+                     f"{stats.group(2)} connection(s)")
+            latency = sorted(float(x) for x in re.findall(r"  latency (-?[0-9.]+) ms", client_log))
+            if not latency:
+                fail("no observation latency in the control client's log")
+            frames = int(round(outcome["t_s"] * 30.0))  # robot_sim's camera: 30 Hz of simulated time
+            print(f"two machines ({host} and {machines.client_ip}, TLS + tokens, fault proxy): {received} observations "
+                  f"of about {frames} frames ({max(0, frames - received)} lost), {connections} connections to the "
+                  f"vision server ({stats.group(2)} reset by the proxy); latency capture to arrival median "
+                  f"{latency[len(latency) // 2]:.1f} ms, p95 {latency[int(0.95 * (len(latency) - 1))]:.1f} ms, "
+                  f"max {latency[-1]:.1f} ms")
         elif scenario in ("easy", "secured"):
             if outcome["outcome"] != "grasped":
                 fail("expected the grasp to succeed")

@@ -1,6 +1,6 @@
 #pragma once
-// A small fault-injecting TCP proxy for the loopback tests: listens on an
-// ephemeral port, connects each accepted client to the upstream server, and
+// A small fault-injecting TCP proxy for the tests: listens on an ephemeral loopback port
+// (or a given address), connects each accepted client to the upstream server, and
 // forwards bytes both ways through plain blocking sockets (two pump threads
 // per connection), injecting faults on the way:
 //   chunk_max        forward in pieces of at most this many bytes (fragmentation)
@@ -27,6 +27,7 @@
 #include <mutex>
 #include <random>
 #include <stdexcept>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -41,16 +42,25 @@ struct FaultOptions {
 
 class FaultProxy {
  public:
-  FaultProxy(std::uint16_t upstream_port, FaultOptions options) : upstream_(upstream_port), opt_(options) {
+  FaultProxy(std::uint16_t upstream_port, FaultOptions options) : FaultProxy("127.0.0.1", 0, "127.0.0.1", upstream_port, options) {}
+  /// Listens on listen_ip:listen_port (0: an ephemeral one) and forwards to upstream_ip:upstream_port (IPv4).
+  FaultProxy(const std::string& listen_ip, std::uint16_t listen_port, const std::string& upstream_ip,
+             std::uint16_t upstream_port, FaultOptions options)
+      : upstream_(upstream_port), opt_(options) {
+    if (::inet_pton(AF_INET, upstream_ip.c_str(), &upstream_ip_) != 1)
+      throw std::invalid_argument("FaultProxy: upstream address '" + upstream_ip + "' is not an IPv4 address");
+    in_addr listen_addr{};
+    if (::inet_pton(AF_INET, listen_ip.c_str(), &listen_addr) != 1)
+      throw std::invalid_argument("FaultProxy: listen address '" + listen_ip + "' is not an IPv4 address");
     listen_fd_ = ::socket(AF_INET, SOCK_STREAM, 0);
     int one = 1;
     ::setsockopt(listen_fd_, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
     sockaddr_in a{};
     a.sin_family = AF_INET;
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    a.sin_port = 0;
+    a.sin_addr = listen_addr;
+    a.sin_port = htons(listen_port);
     if (::bind(listen_fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 || ::listen(listen_fd_, 16) != 0)
-      throw std::runtime_error("FaultProxy: cannot listen");
+      throw std::runtime_error("FaultProxy: cannot listen on " + listen_ip + ":" + std::to_string(listen_port));
     socklen_t len = sizeof a;
     ::getsockname(listen_fd_, reinterpret_cast<sockaddr*>(&a), &len);
     port_ = ntohs(a.sin_port);
@@ -102,7 +112,7 @@ class FaultProxy {
       const int u = ::socket(AF_INET, SOCK_STREAM, 0);
       sockaddr_in a{};
       a.sin_family = AF_INET;
-      a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+      a.sin_addr = upstream_ip_;
       a.sin_port = htons(upstream_);
       if (::connect(u, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
         ::close(u);
@@ -176,6 +186,7 @@ class FaultProxy {
       }
   }
 
+  in_addr upstream_ip_{};
   std::uint16_t upstream_, port_ = 0;
   FaultOptions opt_;
   int listen_fd_ = -1;
