@@ -58,7 +58,7 @@ struct RobotState {
   Vec2 qd_neck = Vec2::Zero();          ///< pan, tilt velocity (rad/s)
   Vec6d q_arm = Vec6d::Zero();          ///< right arm, joints of RobotDescription::right_arm (rad)
   double gripper_opening_m = 0.0;
-  Pose X_WB = Pose::Identity();         ///< pelvis pose estimate in W
+  Pose X_WB = Pose::Identity();         ///< pelvis pose estimate in W (z up, z = 0 on the floor the robot stands on)
   SupportPhase phase = SupportPhase::kDouble;
   bool standing_still = true;           ///< no step in progress and none queued
   std::uint64_t steps_done = 0;         ///< steps completed since start (monotone)
