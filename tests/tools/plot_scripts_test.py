@@ -1,5 +1,6 @@
 #!/usr/bin/python3
 """scripts/plot-run and scripts/plot-trials: the PNGs they draw, and their errors on bad data;
+scripts/trials-budget: the failure table it prints from trial lines;
 scripts/figures-tables: the tables it writes into a document from benchmark outputs.
 
 Usage: plot_scripts_test.py REPO_ROOT. The plot data and trial lines are written here in
@@ -145,6 +146,48 @@ class PlotTrials(unittest.TestCase):
             r = run("plot-trials", d)
             self.assertEqual(r.returncode, 1)
             self.assertIn(f"{path}:5: missing field 'outcome'", r.stderr)
+
+
+class TrialsBudget(unittest.TestCase):
+    LINES = [
+        {"mode": "single_step", "placement": 0, "outcome": "grasped", "feasible": True, "detail": "box held"},
+        {"mode": "single_step", "placement": 1, "outcome": "collision", "feasible": True,
+         "detail": "the body walked into the table (pelvis 14.9 cm from its front edge)"},
+        {"mode": "single_step", "placement": 2, "outcome": "unreachable", "feasible": True,
+         "detail": "standing in front of the object at the stand point, but no grasp: unreachable"},
+        {"mode": "single_step", "placement": 3, "outcome": "collision", "feasible": False, "detail": "arm link 5 hit the table"},
+        {"mode": "continuous", "placement": 0, "outcome": "grasped", "feasible": True, "detail": "box held"},
+        {"mode": "continuous", "placement": 1, "outcome": "lost_target", "feasible": True, "detail": "marker not found"},
+    ]
+
+    def write(self, d, lines, summary=None):
+        with open(os.path.join(d, "trials.jsonl"), "w") as f:
+            for line in lines:
+                f.write(json.dumps(line) + "\n")
+        with open(os.path.join(d, "summary.json"), "w") as f:
+            json.dump(summary or {"seed": 7, "placements": 4, "physics": "kinematic"}, f)
+
+    def test_counts_the_feasible_failures_by_cause_with_a_replay_each(self):
+        with tempfile.TemporaryDirectory() as d:
+            self.write(d, self.LINES)
+            r = run("trials-budget", d)
+            self.assertEqual(r.returncode, 0, r.stderr)
+            self.assertIn("## single_step: 1 of 3 feasible placements grasped (seed 7, 4 placements)", r.stdout)
+            self.assertIn("| body in the table | 1 | 33.3 % |", r.stdout)
+            self.assertIn("| at the stand point, the arm cannot reach (IK) | 1 | 33.3 % |", r.stdout)
+            self.assertNotIn("arm link", r.stdout.split("## continuous")[0].split("| **all**")[0])  # infeasible: not counted
+            self.assertIn("| marker lost (search timed out) | 1 | 50.0 % |", r.stdout)
+            self.assertIn("build/trials/sim_trials 4 --seed 7 --mode single_step --only 1 --verbose   # body in the table",
+                          r.stdout)
+
+    def test_a_line_without_its_mode_is_named(self):
+        with tempfile.TemporaryDirectory() as d:
+            lines = [dict(x) for x in self.LINES]
+            del lines[2]["mode"]
+            self.write(d, lines)
+            r = run("trials-budget", d)
+            self.assertEqual(r.returncode, 1)
+            self.assertIn(f"{os.path.join(d, 'trials.jsonl')}:3: missing field 'mode'", r.stderr)
 
 
 class FiguresTables(unittest.TestCase):
