@@ -225,15 +225,15 @@ bool Behaviour::on_observation(const Observation& obs) {
     scale_c_W_.clear();
     scale_p_W_.clear();
     // The table the earlier target stood on is still there.
-    if (near_face_W_) {
+    if (jump && near_face_W_) {
       remembered_tables_W_.push_back(*near_face_W_);
       log::info("behaviour: the estimate moves {:.2f} m to another square; the earlier target's table at ({:.2f}, {:.2f}) m "
                 "is remembered and kept clear of",
-                X_WO_ ? (X_WO.translation() - X_WO_->translation()).norm() : 0.0, near_face_W_->translation().x(),
+                (X_WO.translation() - X_WO_->translation()).norm(), near_face_W_->translation().x(),
                 near_face_W_->translation().y());
       if (log_) log_->write(merged("remembered_table", json{{"X_WF", pose_json(*near_face_W_)}}));
-      near_face_W_.reset();
     }
+    near_face_W_.reset();
   }
   if (X_BO.translation().head<2>().norm() <= cfg_.walk.normal_trust_near_m) near_face_W_ = rs.X_WB * face_pose(X_BO);
   X_BO_last_ = X_BO;

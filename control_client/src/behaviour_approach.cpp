@@ -70,7 +70,7 @@ Behaviour::StepPlan Behaviour::plan_step(const Pose& X_BO) const {
   // (within a table's width of the box) — the box stands at the table's front edge.
   const Vec2 p_end = control::step_displacement(plan.step).translation().head<2>();
   if (!clear_of_table(X_BF, p_end) || !arm_clear_while_stepping(X_BF, plan.step) ||
-      !clear_of_remembered_tables(plan.step))
+      !clear_of_remembered_tables(X_BF, plan.step))
     plan.blocked = true;
   // Walked past it: the box is no longer ahead of the body (no forward arc gets there).
   if (p_box.x() < 0.5 * cfg_.grasp.stand_x_m) plan.blocked = true;
@@ -110,10 +110,14 @@ bool Behaviour::arm_clear_while_stepping(const Pose& X_BF, const StepCommand& st
   return true;
 }
 
-bool Behaviour::clear_of_remembered_tables(const StepCommand& step) const {
+bool Behaviour::clear_of_remembered_tables(const Pose& X_BF_current, const StepCommand& step) const {
   const Vec2 p_end = control::step_displacement(step).translation().head<2>();
   for (const Pose& X_WF : remembered_tables_W_) {
     const Pose X_BF = X_WB_now_.inverse() * X_WF;
+    // The current target's own table (found again after a detour to another square): its
+    // newer estimate is checked already, and the old one, from another frame and before
+    // the detour's odometry, would only shift the same table by a few centimetres.
+    if ((X_BF.translation() - X_BF_current.translation()).norm() < cfg_.behaviour.jump_gate_m) continue;
     if (!clear_of_table(X_BF, p_end) || !arm_clear_while_stepping(X_BF, step)) return false;
   }
   return true;
@@ -149,7 +153,7 @@ std::optional<StepCommand> Behaviour::fine_step(const Pose& X_BF, const Vec2& p_
     if (std::abs(s.lateral_m) < w.min_step_m) s.lateral_m = 0.0;
     if (std::abs(s.length_m) < w.min_step_m && s.lateral_m == 0.0) continue;  // nothing worth a step
     if (clear_of_table(X_BF, control::step_displacement(s).translation().head<2>()) &&
-        arm_clear_while_stepping(X_BF, s) && clear_of_remembered_tables(s))
+        arm_clear_while_stepping(X_BF, s) && clear_of_remembered_tables(X_BF, s))
       return s;
   }
   return std::nullopt;

@@ -137,10 +137,11 @@ void ClientConfig::validate(const std::string& source) const {
   need(grasp.stand_x_m > 0, "grasp.stand_x_m", grasp.stand_x_m, "a number > 0");
   need(behaviour.tick_hz >= 10 && behaviour.tick_hz <= 2000, "behaviour.tick_hz", behaviour.tick_hz,
        "a number in [10, 2000]");
-  need(behaviour.target_max_height_m > behaviour.target_min_height_m ||
-           (behaviour.target_max_height_m == 0 && behaviour.target_min_height_m == 0),
-       "behaviour.target_max_height_m", behaviour.target_max_height_m,
-       "a number > behaviour.target_min_height_m (both 0 turn the height check off)");
+  if (!(behaviour.target_max_height_m > behaviour.target_min_height_m ||
+        (behaviour.target_max_height_m == 0 && behaviour.target_min_height_m == 0)))
+    fail(source, "behaviour.target_min_height_m",
+         fmt::format("expected a number below behaviour.target_max_height_m, got {} and {} (both 0 turn the height "
+                     "check off)", behaviour.target_min_height_m, behaviour.target_max_height_m));
   need(grasp.squeeze_m < box.width_m, "grasp.squeeze_m", grasp.squeeze_m, "a number < box.width_m");
   need(box.width_m + grasp.options.finger_clearance_m <= 0.080, "box.width_m", box.width_m,
        "a box that fits the gripper (width + grasp.finger_clearance_m <= 0.080 m)");

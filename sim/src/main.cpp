@@ -49,7 +49,7 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"kinematic", "mujoco"}))
       ->capture_default_str();
   app.add_option("--camera-fps", world.camera_fps, "camera rate in simulator time")->capture_default_str();
-  app.add_option("--table-height", world.table_height_m, "table top above the floor, m")->capture_default_str();
+  app.add_option("--table-height", world.table_height_m, "table top above the floor, m (the control client ignores a marker outside behaviour.target_*_height_m, 0.5-1.2 m by default)")->capture_default_str();
   app.add_option("--noise", world.noise_sigma, "image noise sigma, grey levels")->capture_default_str();
   app.add_option("--exposure", world.exposure_gain, "exposure gain")->capture_default_str();
   app.add_option("--head-oscillation-deg", head_osc_deg, "head roll amplitude while stepping (pitch half of it)")

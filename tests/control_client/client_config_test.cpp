@@ -102,8 +102,9 @@ TEST(ClientConfig, CrossFieldChecksNameTheKey) {
               HasSubstr("safety.max_side_step_m"));
   EXPECT_THAT(error_of("safety: {max_back_step_m: 0.3}\n"), HasSubstr("safety.max_back_step_m"));
   EXPECT_THAT(error_of("behaviour: {target_min_height_m: 1.0, target_max_height_m: 0.9}\n"),
-              HasSubstr("behaviour.target_max_height_m: expected a number > behaviour.target_min_height_m (both 0 turn "
-                        "the height check off), got 0.9"));
+              HasSubstr("behaviour.target_min_height_m: expected a number below behaviour.target_max_height_m, got 1 "
+                        "and 0.9 (both 0 turn the height check off)"));
+  EXPECT_THAT(error_of("behaviour: {target_min_height_m: 1.3}\n"), HasSubstr("got 1.3 and 1.2"));
   EXPECT_EQ(error_of("behaviour: {target_min_height_m: 0, target_max_height_m: 0}\n"), "(no error)");
 }
 

@@ -174,8 +174,9 @@ class Behaviour {
   /// of the face X_BF within the table's half width.
   bool clear_of_table(const Pose& X_BF, const Vec2& p_end) const;
   /// Whether a step keeps the body and the arm clear of the tables of earlier targets
-  /// (remembered_tables_W_), at the robot's pose now.
-  bool clear_of_remembered_tables(const StepCommand& step) const;
+  /// (remembered_tables_W_), at the robot's pose now; one within the jump gate of the
+  /// current face X_BF is that face's own table, checked on the newer estimate.
+  bool clear_of_remembered_tables(const Pose& X_BF, const StepCommand& step) const;
   /// Whether the arm, as it is now, stays off the table top while the body makes `step`
   /// (sampled along it, with the gait's sideways sway), for the marked face at X_BF.
   bool arm_clear_while_stepping(const Pose& X_BF, const StepCommand& step) const;
