@@ -4,6 +4,7 @@
 #include "vgrasp/control_client/behaviour.hpp"
 
 #include <cmath>
+#include <functional>
 #include <random>
 #include <sstream>
 
@@ -210,6 +211,27 @@ void see_other_object(Sim& sim, const Pose& X_WO_other, double t) {
     sim.behaviour->on_observation({t, X_CO, 0});
 }
 
+/// Runs until `blind_now` says so (checked each tick on the robot's state), then blinds the
+/// vision for good and, from 4 s later (past jump_reset_s), shows another red square at
+/// X_WO_other every 0.1 s while it is in view. `each` runs every tick from the blinding on.
+/// Returns when the vision was blinded (< 0: never).
+double blind_then_show_another(Sim& sim, const Pose& X_WO_other, double max_s,
+                               const std::function<bool(const RobotState&)>& blind_now,
+                               const std::function<void(const RobotState&)>& each = {}) {
+  double blind_from = -1.0, next = 0.0;
+  sim.run(max_s, [&](double t) {
+    const RobotState rs = sim.robot->read();
+    if (blind_from < 0 && blind_now(rs)) blind_from = t;
+    if (blind_from < 0) return;
+    if (each) each(rs);
+    sim.vision.blind = true;
+    if (t < blind_from + 4.0 || t < next) return;
+    next = t + 0.1;
+    see_other_object(sim, X_WO_other, t);
+  });
+  return blind_from;
+}
+
 // After two steps the true marker goes out of view for good and, 4 s later (past
 // jump_reset_s), another red object 1.5 m beside the box is seen steadily: the robot, which
 // has walked towards its estimate, does not take it (it ends LOST, never walking to it);
@@ -219,14 +241,8 @@ double walk_towards_decoy_after_search(bool reset_after_walking, Sim& sim) {
   sim.start(box_at(1.5, 0.0, kTableZ), 0.0);
   Pose X_WO_other = sim.vision.X_WO;
   X_WO_other.translation() += Vec3(0.0, 1.5, 0.0);
-  double blind_from = -1.0, next = 0.0;
-  sim.run(120.0, [&](double t) {
-    if (blind_from < 0 && sim.behaviour->steps_commanded() >= 2 && sim.robot->read().standing_still) blind_from = t;
-    if (blind_from < 0) return;
-    sim.vision.blind = true;
-    if (t < blind_from + 4.0 || t < next) return;
-    next = t + 0.1;
-    see_other_object(sim, X_WO_other, t);
+  const double blind_from = blind_then_show_another(sim, X_WO_other, 120.0, [&](const RobotState& rs) {
+    return sim.behaviour->steps_commanded() >= 2 && rs.standing_still;
   });
   EXPECT_GT(blind_from, 0.0);
   // How far the pelvis went towards the other object (its y), from where it stood when blinded.
@@ -281,19 +297,14 @@ TEST(Behaviour, AfterTheEstimateJumpsTheEarlierTargetsTableIsKeptClearOf) {
   Pose X_WO_other = sim.vision.X_WO;
   X_WO_other.translation() += Vec3(1.5, 0.3, 0.0);
   const double x_face = sim.vision.X_WO.translation().x();
-  double blind_from = -1.0, next = 0.0, nearest_to_face = 1e9;
-  sim.run(200.0, [&](double t) {
-    const RobotState rs = sim.robot->read();
-    if (blind_from >= 0) nearest_to_face = std::min(nearest_to_face, x_face - rs.X_WB.translation().x());
-    if (blind_from < 0 && rs.standing_still && sim.behaviour->steps_commanded() > 0 &&
-        (sim.p_W_box - rs.X_WB.translation()).head<2>().norm() < 0.75)
-      blind_from = t;
-    if (blind_from < 0) return;
-    sim.vision.blind = true;
-    if (t < blind_from + 4.0 || t < next) return;
-    next = t + 0.1;
-    see_other_object(sim, X_WO_other, t);
-  });
+  double nearest_to_face = 1e9;
+  const double blind_from = blind_then_show_another(
+      sim, X_WO_other, 200.0,
+      [&](const RobotState& rs) {
+        return rs.standing_still && sim.behaviour->steps_commanded() > 0 &&
+               (sim.p_W_box - rs.X_WB.translation()).head<2>().norm() < 0.75;
+      },
+      [&](const RobotState& rs) { nearest_to_face = std::min(nearest_to_face, x_face - rs.X_WB.translation().x()); });
   ASSERT_GT(blind_from, 0.0);
   ASSERT_TRUE(sim.behaviour->X_WO_estimate());
   EXPECT_GT(sim.behaviour->X_WO_estimate()->translation().x(), x_face + 1.0) << "the estimate moved to the other square";
