@@ -44,7 +44,7 @@ grasp:                       # thesis Sec. 6.2; the IK decision is decide_grasp 
   stand_x_m: 0.33            # box centre in the pelvis frame where the robot stops to grasp
   stand_y_m: -0.25           # (right of the pelvis, in the right arm's workspace)
   arrive_tol_m: 0.04
-  arrive_tol_deg: 8          # heading at the stand point: read but not used yet (arrival is by position; the robot cannot turn in place)
+  arrive_tol_deg: 8          # and the heading; farther off, turning steps (two short arcs) on the spot
   arm_tol_deg: 1.0
   position_tol_m: 0.01       # measured gripper vs grasp point before the gripper may close
   squeeze_m: 0.01

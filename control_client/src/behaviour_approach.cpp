@@ -50,11 +50,18 @@ Behaviour::StepPlan Behaviour::plan_step(const Pose& X_BO) const {
   plan.heading_error_rad = psi;
   const double dist = plan.p_goal.norm();
   if (dist < cfg_.grasp.arrive_tol_m) {
-    plan.arrived = true;
+    if (std::abs(psi) <= cfg_.grasp.arrive_tol_rad) {
+      plan.arrived = true;
+      return plan;
+    }
+    // Found by the trials: from 1-2.5 m away the last arcs can arrive with the box ahead
+    // instead of to the right (about 30 degrees off), where the arm cannot reach it.
+    plan.misaligned = true;
+    plan.fine = turn_step(X_BF, plan.p_goal, psi);
     return plan;
   }
   // Aim at a point behind the stand point on the approach line while far, so the arc
-  // arrives roughly facing the box (the robot cannot turn on the spot or side-step).
+  // arrives roughly facing the box (turning on the spot takes two corrective arcs).
   Vec2 aim = plan.p_goal - R * Vec2(std::min(0.5 * dist, 0.3), 0.0);
   if (aim.x() < cfg_.walk.min_step_m) aim = plan.p_goal;
   if (aim.x() < cfg_.walk.min_step_m) {
@@ -159,6 +166,66 @@ std::optional<StepCommand> Behaviour::fine_step(const Pose& X_BF, const Vec2& p_
   return std::nullopt;
 }
 
+std::optional<StepCommand> Behaviour::turn_step(const Pose& X_BF, const Vec2& p_goal, double psi) const {
+  const auto& w = cfg_.walk;
+  const double w_heading = cfg_.grasp.arrive_tol_m / cfg_.grasp.arrive_tol_rad;  // metres per radian
+  // An arc of length L turning by theta (towards the remaining heading error, as far as
+  // the tightest radius allows); L = 0 is a side step only.
+  auto arc = [&](double L, double remaining) {
+    StepCommand s;
+    s.length_m = L;
+    const double theta = std::clamp(remaining, -std::abs(L) / w.min_turn_radius_m, std::abs(L) / w.min_turn_radius_m);
+    if (std::abs(theta) > 1e-4) s.turn_radius_m = -L / theta;
+    return s;
+  };
+  auto turned = [](const Pose& X) { return std::atan2(X.linear()(1, 0), X.linear()(0, 0)); };
+  // The error left at the pose X (in B now) against the stand pose (p_goal, psi).
+  auto cost = [&](const Pose& X) {
+    const Vec3 rem = X.inverse() * Vec3(p_goal.x(), p_goal.y(), 0.0);
+    return rem.head<2>().norm() + w_heading * std::abs(std::remainder(psi - turned(X), 2.0 * M_PI));
+  };
+  std::vector<double> lengths{0.0};
+  for (double L = w.min_step_m; L <= w.max_step_m + 1e-9; L += 0.02) lengths.push_back(L);
+  for (double L = -w.min_step_m; L >= -w.max_back_step_m - 1e-9; L -= 0.02) lengths.push_back(L);
+  struct Pair {
+    double cost;
+    StepCommand first, second;
+  };
+  std::vector<Pair> pairs;
+  for (const double L1 : lengths) {
+    if (L1 == 0.0) continue;
+    const StepCommand s1 = arc(L1, psi);
+    const Pose X1 = control::step_displacement(s1);
+    for (const double L2 : lengths) {
+      if (L2 != 0.0 && (L2 > 0) == (L1 > 0)) continue;  // the return arc goes the other way
+      StepCommand s2 = arc(L2, std::remainder(psi - turned(X1), 2.0 * M_PI));
+      const Pose X12 = X1 * control::step_displacement(s2);
+      const Vec3 rem = X12.inverse() * Vec3(p_goal.x(), p_goal.y(), 0.0);
+      s2.lateral_m = std::clamp(rem.y(), -w.max_side_step_m, w.max_side_step_m);
+      if (std::abs(s2.lateral_m) < w.min_step_m) s2.lateral_m = 0.0;
+      if (L2 == 0.0 && s2.lateral_m == 0.0) s2 = StepCommand{};
+      pairs.push_back({cost(X1 * control::step_displacement(s2)), s1, s2});
+    }
+  }
+  std::sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) { return a.cost < b.cost; });
+  const double now = cost(Pose::Identity());
+  for (const Pair& p : pairs) {
+    if (p.cost > now - 0.25 * cfg_.grasp.arrive_tol_m) break;  // not worth two steps
+    if (!clear_of_table(X_BF, control::step_displacement(p.first).translation().head<2>()) ||
+        !arm_clear_while_stepping(X_BF, p.first) || !clear_of_remembered_tables(X_BF, p.first))
+      continue;
+    // The return arc from where the first one ends (the face seen from there).
+    const Pose X1 = control::step_displacement(p.first);
+    const Pose X_B1F = X1.inverse() * X_BF;
+    if (p.second.length_m != 0.0 || p.second.lateral_m != 0.0)
+      if (!clear_of_table(X_B1F, control::step_displacement(p.second).translation().head<2>()) ||
+          !arm_clear_while_stepping(X_B1F, p.second))
+        continue;
+    return p.first;
+  }
+  return std::nullopt;
+}
+
 control::GraspDecision Behaviour::decide(const Pose& X_BO, const Vec6d& q_seed, Vec6d* q_lift) const {
   control::GraspDecision d = control::decide_grasp(desc_, face_pose(X_BO), cfg_.box, q_seed, cfg_.grasp.options);
   if (!d.graspable) return d;
@@ -247,7 +314,8 @@ void Behaviour::approach_tick(const RobotState& rs) {
     const StepPlan plan = plan_step(X_BO);
     boundary_planned_ = true;
     const auto d = decide(X_BO, rs.q_arm);
-    if (plan.arrived || plan.behind || plan.blocked || d.graspable || steps_commanded_ >= cfg_.walk.max_steps) {
+    if (plan.arrived || plan.misaligned || plan.behind || plan.blocked || d.graspable ||
+        steps_commanded_ >= cfg_.walk.max_steps) {
       robot_.stop_walking();
       stop_requested_ = true;
       if (log_) log_->write(merged("command", json{{"command", "stop_walking"}, {"why", "stand point or graspable: stop and decide standing"}}));
@@ -303,6 +371,21 @@ void Behaviour::approach_tick(const RobotState& rs) {
   if (plan.arrived) {
     set_state(BehaviourState::kUnreachable,
               fmt::format("standing in front of the object at the stand point, but no grasp: {}", d.reason));
+    return;
+  }
+  if (plan.misaligned) {
+    const double off_deg = plan.heading_error_rad * 180.0 / M_PI;
+    if (plan.fine && fine_steps_ < cfg_.walk.max_fine_steps) {
+      ++fine_steps_;
+      command_steps({*plan.fine}, fmt::format("turning step {} of at most {} (corrective): at the stand point but {:.1f} deg "
+                                              "off its heading: {}", fine_steps_, cfg_.walk.max_fine_steps, off_deg, d.reason));
+      boundary_planned_ = true;
+      return;
+    }
+    set_state(BehaviourState::kUnreachable,
+              fmt::format("standing in front of the object at the stand point, {:.1f} deg off its heading, and no turning "
+                          "step left or possible ({} of {} taken); no grasp: {}", off_deg, fine_steps_,
+                          cfg_.walk.max_fine_steps, d.reason));
     return;
   }
   if ((plan.blocked || plan.behind) && plan.fine && fine_steps_ < cfg_.walk.max_fine_steps) {

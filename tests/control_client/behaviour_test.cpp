@@ -339,6 +339,56 @@ void expect_unreachable_in_front(Sim& sim) {
               sim.behaviour->steps_commanded(), sim.behaviour->reason().c_str());
 }
 
+/// Starts the robot at the stand point of a box 1 m ahead (position exact) but turned
+/// `off_deg` from the stand heading, and runs it; returns the turning steps it commanded.
+int turning_steps_from_the_stand_point_turned_by(double off_deg, Sim& sim) {
+  const double facing = deg2rad(10.0);
+  const Vec3 p_box = box_at(1.0, 0.0, kTableZ);
+  const Eigen::Rotation2Dd R(facing);
+  const Vec2 p_stand = p_box.head<2>() - R * Vec2(sim.cfg.grasp.stand_x_m, sim.cfg.grasp.stand_y_m);
+  Pose X_WB0 = Pose::Identity();
+  X_WB0.linear() = Eigen::AngleAxisd(facing + deg2rad(off_deg), Vec3::UnitZ()).toRotationMatrix();
+  X_WB0.translation() = Vec3(p_stand.x(), p_stand.y(), kPelvisHeight);
+  sim.start(p_box, facing, X_WB0);
+  sim.run(300.0);
+  int turning = 0;
+  for (const auto& j : sim.log_lines())
+    if (j["type"] == "command" && j.value("why", std::string()).find("turning step") != std::string::npos) ++turning;
+  return turning;
+}
+
+TEST(Behaviour, AtTheStandPointButTurnedAwayItTurnsWithTwoArcsAndGrasps) {
+  // Turned left the arm still reaches the box (it is further to the right); turned right it
+  // is ahead of the body and out of reach from 35 degrees on.
+  for (const double off : {-35.0, -40.0}) {
+    SCOPED_TRACE(fmt::format("{} deg off", off));
+    // Arrival by position only (a heading tolerance wider than the error): standing at the
+    // stand point, the arm cannot reach the box turned this far.
+    Sim by_position;
+    by_position.cfg.grasp.arrive_tol_rad = deg2rad(60.0);
+    EXPECT_EQ(turning_steps_from_the_stand_point_turned_by(off, by_position), 0);
+    expect_unreachable_in_front(by_position);
+    EXPECT_NE(by_position.behaviour->reason().find("at the stand point"), std::string::npos) << by_position.behaviour->reason();
+    // With the heading in the arrival test: turning steps, then the grasp.
+    Sim sim;
+    const int turning = turning_steps_from_the_stand_point_turned_by(off, sim);
+    EXPECT_EQ(sim.behaviour->state(), BehaviourState::kDone) << sim.behaviour->reason();
+    EXPECT_GE(turning, 2) << "a turn on the spot is two arcs (one forward, one back)";
+    EXPECT_LE(turning, sim.cfg.walk.max_fine_steps);
+    std::printf("%.0f deg off: %d turning steps of %d steps, %.1f s\n", off, turning, sim.behaviour->steps_commanded(),
+                sim.robot->read().t_s);
+  }
+}
+
+TEST(Behaviour, AtTheStandPointTurnedAwayWithNoTurningStepLeftItSaysSo) {
+  Sim sim;
+  sim.cfg.walk.max_fine_steps = 0;
+  EXPECT_EQ(turning_steps_from_the_stand_point_turned_by(-40.0, sim), 0);
+  expect_unreachable_in_front(sim);
+  EXPECT_NE(sim.behaviour->reason().find("off its heading, and no turning step left"), std::string::npos)
+      << sim.behaviour->reason();
+}
+
 TEST(Behaviour, BoxAboveTheHeadEndsUnreachableStandingInFront) {
   Sim sim;
   sim.cfg.behaviour.target_max_height_m = 2.0;  // a lab whose boxes may be up there

@@ -80,6 +80,34 @@ TEST(MujocoRobot, WalksSideStepsAndAStepsSidewaysPart) {
   EXPECT_LT((moved - planned.translation().head<2>()).norm(), 0.02);
 }
 
+TEST(MujocoRobot, TurnsOnTheSpotWithAForwardAndABackArc) {
+  // The control client's turning steps at the stand point: 10 cm forward turning left as
+  // tight as walking.min_turn_radius_m allows (19 degrees), then 8 cm back turning left
+  // further (15 degrees). No fall; the body ends turned 34 degrees near where it started.
+  const auto d = control::suralp_description();
+  MujocoRobot robot(d, options());
+  const Pose start = robot.true_X_WB();
+  const std::vector<control::StepCommand> steps = {{0.10, -0.30, 0.0}, {-0.08, 0.30, 0.0}};
+  robot.command_steps(steps);
+  Pose planned = Pose::Identity();
+  for (const auto& s : steps) planned = planned * control::step_displacement(s);
+  while (!robot.read().standing_still && robot.read().t_s < 30.0) {
+    robot.step(0.02);
+    ASSERT_FALSE(robot.fallen()) << "at t = " << robot.read().t_s;
+  }
+  const auto s = robot.read();
+  const Pose moved = start.inverse() * robot.true_X_WB();
+  auto yaw = [](const Pose& X) { return std::atan2(X.linear()(1, 0), X.linear()(0, 0)); };
+  std::printf("turn on the spot in %.1f s: moved (%.1f, %.1f) mm, turned %.1f deg (planned (%.1f, %.1f) mm, %.1f deg)\n",
+              s.t_s, moved.translation().x() * 1e3, moved.translation().y() * 1e3, yaw(moved) * 180 / M_PI,
+              planned.translation().x() * 1e3, planned.translation().y() * 1e3, yaw(planned) * 180 / M_PI);
+  EXPECT_EQ(s.steps_done, 2u);
+  EXPECT_NEAR(yaw(planned), 34.4 * M_PI / 180, 0.5 * M_PI / 180);
+  EXPECT_NEAR(yaw(moved), yaw(planned), 3.0 * M_PI / 180);
+  EXPECT_LT((moved.translation() - planned.translation()).head<2>().norm(), 0.02);
+  EXPECT_LT(planned.translation().head<2>().norm(), 0.05) << "near where it started";
+}
+
 TEST(MujocoRobot, TheNeckTheArmAndTheGripperGoWhereTheyAreTold) {
   const auto d = control::suralp_description();
   MujocoRobot robot(d, options());

@@ -158,6 +158,9 @@ class TrialsBudget(unittest.TestCase):
         {"mode": "single_step", "placement": 3, "outcome": "collision", "feasible": False, "detail": "arm link 5 hit the table"},
         {"mode": "continuous", "placement": 0, "outcome": "grasped", "feasible": True, "detail": "box held"},
         {"mode": "continuous", "placement": 1, "outcome": "lost_target", "feasible": True, "detail": "marker not found"},
+        {"mode": "continuous", "placement": 2, "outcome": "unreachable", "feasible": True,
+         "detail": "standing in front of the object at the stand point, 36.0 deg off its heading, and no turning step "
+                   "left or possible (8 of 8 taken); no grasp: unreachable"},
     ]
 
     def write(self, d, lines, summary=None):
@@ -176,7 +179,8 @@ class TrialsBudget(unittest.TestCase):
             self.assertIn("| body in the table | 1 | 33.3 % |", r.stdout)
             self.assertIn("| at the stand point, the arm cannot reach (IK) | 1 | 33.3 % |", r.stdout)
             self.assertNotIn("arm link", r.stdout.split("## continuous")[0].split("| **all**")[0])  # infeasible: not counted
-            self.assertIn("| marker lost (search timed out) | 1 | 50.0 % |", r.stdout)
+            self.assertIn("| marker lost (search timed out) | 1 | 33.3 % |", r.stdout)
+            self.assertIn("| at the stand point, turned away, no turning step left | 1 | 33.3 % |", r.stdout)
             self.assertIn("build/trials/sim_trials 4 --seed 7 --mode single_step --only 1 --verbose   # body in the table",
                           r.stdout)
 

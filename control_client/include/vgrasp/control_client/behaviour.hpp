@@ -155,8 +155,11 @@ class Behaviour {
     bool arrived = false;
     bool behind = false;
     bool blocked = false;   ///< the step would end too near the face plane (the table)
+    /// At the stand point by position but turned more than grasp.arrive_tol_rad away from
+    /// the approach heading: `fine` is the turning step to take, if any.
+    bool misaligned = false;
     StepCommand step;
-    /// Behind or blocked within walk.fine_zone_m: the corrective back/side step to take.
+    /// Behind, blocked or misaligned within walk.fine_zone_m: the corrective step to take.
     std::optional<StepCommand> fine;
     Vec2 p_goal = Vec2::Zero();
     double heading_error_rad = 0.0;
@@ -170,6 +173,12 @@ class Behaviour {
   StepPlan plan_step(const Pose& X_BO) const;
   /// A corrective step towards p_goal (B) that ends clear of the table, if any.
   std::optional<StepCommand> fine_step(const Pose& X_BF, const Vec2& p_goal, double psi) const;
+  /// At the stand point p_goal (B) but `psi` off its heading: the first of two short arcs
+  /// (forward and back, or back and forward, each turning as far as walk.min_turn_radius_m
+  /// lets it) that bring the body back to the stand point with the least error in position
+  /// and heading (grasp.arrive_tol_m weighs as much as grasp.arrive_tol_rad), both clear of
+  /// the tables; none when no pair does better than standing.
+  std::optional<StepCommand> turn_step(const Pose& X_BF, const Vec2& p_goal, double psi) const;
   /// Whether a body position p_end (B) keeps walk.min_face_distance_m off the face plane
   /// of the face X_BF within the table's half width.
   bool clear_of_table(const Pose& X_BF, const Vec2& p_end) const;
@@ -228,7 +237,7 @@ class Behaviour {
   std::uint64_t steps_done_seen_ = 0;
   std::vector<Pose> averaging_;       ///< X_BO of observations while settled (reserved)
   int steps_commanded_ = 0;
-  int fine_steps_ = 0;                ///< corrective back/side steps taken
+  int fine_steps_ = 0;                ///< corrective back/side/turning steps taken
   Vec6d q_arm_now_ = Vec6d::Zero();   ///< the arm at the last tick (for the step checks)
   Pose X_WB_now_ = Pose::Identity();  ///< the pelvis at the last tick (for the remembered tables)
   /// The current target's face (W) once seen from within walk.normal_trust_near_m; when the

@@ -69,8 +69,8 @@ struct GraspConfig {
   control::GraspOptions options;       ///< approach, pre-grasp distance, clearance, IK limit margin
   double stand_x_m = 0.33;             ///< where the box centre should be in B to grasp (ahead)
   double stand_y_m = -0.25;            ///< (right of the pelvis: the right arm grasps)
-  double arrive_tol_m = 0.04;          ///< at the stand point to within this -> stop walking
-  double arrive_tol_rad = control::deg2rad(8.0);  ///< read, not used yet: arrival is by position (no turning in place)
+  double arrive_tol_m = 0.04;          ///< at the stand point to within this...
+  double arrive_tol_rad = control::deg2rad(8.0);  ///< ...and its heading to within this -> arrived (else turning steps)
   double arm_tol_rad = control::deg2rad(1.0);   ///< arm joints at target to within this
   double position_tol_m = 0.01;        ///< FK of the measured arm at the grasp point, before closing
   double squeeze_m = 0.01;             ///< close to (box width - squeeze)
