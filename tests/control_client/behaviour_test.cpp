@@ -341,7 +341,7 @@ void expect_unreachable_in_front(Sim& sim) {
 
 /// Starts the robot at the stand point of a box 1 m ahead (position exact) but turned
 /// `off_deg` from the stand heading, and runs it; returns the turning steps it commanded.
-int turning_steps_from_the_stand_point_turned_by(double off_deg, Sim& sim) {
+int turning_steps_from_the_stand_point_turned_by(double off_deg, Sim& sim, double* nearest_to_face_m = nullptr) {
   const double facing = deg2rad(10.0);
   const Vec3 p_box = box_at(1.0, 0.0, kTableZ);
   const Eigen::Rotation2Dd R(facing);
@@ -350,7 +350,11 @@ int turning_steps_from_the_stand_point_turned_by(double off_deg, Sim& sim) {
   X_WB0.linear() = Eigen::AngleAxisd(facing + deg2rad(off_deg), Vec3::UnitZ()).toRotationMatrix();
   X_WB0.translation() = Vec3(p_stand.x(), p_stand.y(), kPelvisHeight);
   sim.start(p_box, facing, X_WB0);
-  sim.run(300.0);
+  // The pelvis's distance to the face plane (z_O points out of the face, towards the robot).
+  const Pose X_OW = sim.vision.X_WO.inverse();
+  double nearest = 1e9;
+  sim.run(300.0, [&](double) { nearest = std::min(nearest, (X_OW * sim.robot->read().X_WB.translation()).z()); });
+  if (nearest_to_face_m) *nearest_to_face_m = nearest;
   int turning = 0;
   for (const auto& j : sim.log_lines())
     if (j["type"] == "command" && j.value("why", std::string()).find("turning step") != std::string::npos) ++turning;
@@ -370,13 +374,17 @@ TEST(Behaviour, AtTheStandPointButTurnedAwayItTurnsWithTwoArcsAndGrasps) {
     expect_unreachable_in_front(by_position);
     EXPECT_NE(by_position.behaviour->reason().find("at the stand point"), std::string::npos) << by_position.behaviour->reason();
     // With the heading in the arrival test: turning steps, then the grasp.
+    // The stand point is 30 cm from the face: a 10 cm forward arc first would end within
+    // walking.min_face_distance_m (22 cm) of it; the turn must start backwards.
     Sim sim;
-    const int turning = turning_steps_from_the_stand_point_turned_by(off, sim);
+    double nearest_to_face = 0.0;
+    const int turning = turning_steps_from_the_stand_point_turned_by(off, sim, &nearest_to_face);
     EXPECT_EQ(sim.behaviour->state(), BehaviourState::kDone) << sim.behaviour->reason();
+    EXPECT_GE(nearest_to_face, sim.cfg.walk.min_face_distance_m - 0.005) << "turned into the table";
     EXPECT_GE(turning, 2) << "a turn on the spot is two arcs (one forward, one back)";
     EXPECT_LE(turning, sim.cfg.walk.max_fine_steps);
-    std::printf("%.0f deg off: %d turning steps of %d steps, %.1f s\n", off, turning, sim.behaviour->steps_commanded(),
-                sim.robot->read().t_s);
+    std::printf("%.0f deg off: %d turning steps of %d steps, %.1f s, pelvis at least %.3f m from the face\n", off, turning,
+                sim.behaviour->steps_commanded(), sim.robot->read().t_s, nearest_to_face);
   }
 }
 
