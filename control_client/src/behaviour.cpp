@@ -224,6 +224,7 @@ bool Behaviour::on_observation(const Observation& obs) {
   if (jump || !X_WO_) {  // a new target: its scale is checked from here
     scale_c_W_.clear();
     scale_p_W_.clear();
+    turning_ = false;
     // The table the earlier target stood on is still there.
     if (jump && near_face_W_) {
       remembered_tables_W_.push_back(*near_face_W_);

@@ -49,16 +49,23 @@ Behaviour::StepPlan Behaviour::plan_step(const Pose& X_BO) const {
   plan.p_goal = p_box.head<2>() - R * Vec2(cfg_.grasp.stand_x_m, cfg_.grasp.stand_y_m);
   plan.heading_error_rad = psi;
   const double dist = plan.p_goal.norm();
-  if (dist < cfg_.grasp.arrive_tol_m) {
-    if (std::abs(psi) <= cfg_.grasp.arrive_tol_rad) {
-      plan.arrived = true;
+  // Found by the trials: from 1-2.5 m away the last arcs can arrive with the box ahead
+  // instead of to the right (about 30 degrees off), where the arm cannot reach it. Once
+  // turning, it goes on turning within two steps of the stand point: after a back arc the
+  // arc planner's next forward arc, towards an aim point beside the line, undid the turn
+  // until the corrective steps were spent (seen 35-66 degrees off).
+  const bool at_stand_point = dist < cfg_.grasp.arrive_tol_m;
+  if (at_stand_point && std::abs(psi) <= cfg_.grasp.arrive_tol_rad) {
+    plan.arrived = true;
+    return plan;
+  }
+  if ((at_stand_point || (turning_ && dist <= 2.0 * cfg_.walk.max_step_m + cfg_.grasp.arrive_tol_m)) &&
+      std::abs(psi) > cfg_.grasp.arrive_tol_rad) {
+    plan.fine = turn_step(X_BF, plan.p_goal, psi);
+    if (plan.fine || at_stand_point) {  // off the stand point with no turning step: the arcs below
+      plan.misaligned = true;
       return plan;
     }
-    // Found by the trials: from 1-2.5 m away the last arcs can arrive with the box ahead
-    // instead of to the right (about 30 degrees off), where the arm cannot reach it.
-    plan.misaligned = true;
-    plan.fine = turn_step(X_BF, plan.p_goal, psi);
-    return plan;
   }
   // Aim at a point behind the stand point on the approach line while far, so the arc
   // arrives roughly facing the box (turning on the spot takes two corrective arcs).
@@ -377,6 +384,7 @@ void Behaviour::approach_tick(const RobotState& rs) {
     const double off_deg = plan.heading_error_rad * 180.0 / M_PI;
     if (plan.fine && fine_steps_ < cfg_.walk.max_fine_steps) {
       ++fine_steps_;
+      turning_ = true;
       command_steps({*plan.fine}, fmt::format("turning step {} of at most {} (corrective): at the stand point but {:.1f} deg "
                                               "off its heading: {}", fine_steps_, cfg_.walk.max_fine_steps, off_deg, d.reason));
       boundary_planned_ = true;

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "vgrasp/control/robot_description.hpp"
+#include "vgrasp/sim/camera_calibration.hpp"
 #include "vgrasp/trials/trial.hpp"
 
 namespace vgrasp::sim {
@@ -77,6 +78,26 @@ TEST(Trial, WithoutTheSurveyTheDecoyIsTrackedInstead) {
   spec.client.behaviour = control_client::BehaviourConfig{};
   const TrialResult checked = run_trial(control::suralp_description(), spec);
   EXPECT_EQ(checked.outcome.kind, OutcomeKind::kGrasped) << checked.outcome.detail;
+}
+
+// Placement 861 of `sim_trials 1000 --seed 9640251`: the robot reaches the stand point
+// about 60 degrees turned away from its heading, where the arm cannot reach the box. A
+// turning back arc and the arc planner's next forward arc (towards an aim point beside the
+// approach line) undid each other until the corrective steps were spent (UNREACHABLE
+// "63 deg off its heading"); turning on until the heading is right, it grasps.
+TEST(Trial, AtTheStandPointFarOffItsHeadingItTurnsUntilTheHeadingIsRight) {
+  TrialSpec spec;
+  spec.world = trial_world(9640251, 861, 10.0);
+  // As sim_trials runs it: the head camera calibrated from the seed's chessboard views, the
+  // default latency (40 +- 10 ms, 1 % lost).
+  CalibrationViewsOptions co;
+  co.seed = 9640251;
+  const vision::CalibrationResult cal = calibrate_simulated_camera(spec.world.camera, co);
+  ASSERT_TRUE(cal.ok) << cal.error;
+  spec.vision_camera = cal.camera;
+  const TrialResult r = run_trial(control::suralp_description(), spec);
+  EXPECT_EQ(r.outcome.kind, OutcomeKind::kGrasped) << to_string(r.outcome.kind) << ": " << r.outcome.detail;
+  std::printf("%s %.1f s: %s\n", to_string(r.outcome.kind), r.sim_time_s, r.outcome.detail.c_str());
 }
 
 }  // namespace

@@ -238,6 +238,9 @@ class Behaviour {
   std::vector<Pose> averaging_;       ///< X_BO of observations while settled (reserved)
   int steps_commanded_ = 0;
   int fine_steps_ = 0;                ///< corrective back/side/turning steps taken
+  /// A turning step was taken at the current target's stand point: until the heading is
+  /// right, steps within two walk.max_step_m of the stand point are turning steps too.
+  bool turning_ = false;
   Vec6d q_arm_now_ = Vec6d::Zero();   ///< the arm at the last tick (for the step checks)
   Pose X_WB_now_ = Pose::Identity();  ///< the pelvis at the last tick (for the remembered tables)
   /// The current target's face (W) once seen from within walk.normal_trust_near_m; when the
