@@ -222,8 +222,7 @@ std::optional<StepCommand> Behaviour::turn_step(const Pose& X_BF, const Vec2& p_
         !arm_clear_while_stepping(X_BF, p.first) || !clear_of_remembered_tables(X_BF, p.first))
       continue;
     // The return arc from where the first one ends (the face seen from there).
-    const Pose X1 = control::step_displacement(p.first);
-    const Pose X_B1F = X1.inverse() * X_BF;
+    const Pose X_B1F = control::step_displacement(p.first).inverse() * X_BF;
     if (p.second.length_m != 0.0 || p.second.lateral_m != 0.0)
       if (!clear_of_table(X_B1F, control::step_displacement(p.second).translation().head<2>()) ||
           !arm_clear_while_stepping(X_B1F, p.second))
@@ -381,12 +380,13 @@ void Behaviour::approach_tick(const RobotState& rs) {
     return;
   }
   if (plan.misaligned) {
-    const double off_deg = plan.heading_error_rad * 180.0 / M_PI;
+    const double off_deg = control::rad2deg(plan.heading_error_rad);
     if (plan.fine && fine_steps_ < cfg_.walk.max_fine_steps) {
       ++fine_steps_;
       turning_ = true;
-      command_steps({*plan.fine}, fmt::format("turning step {} of at most {} (corrective): at the stand point but {:.1f} deg "
-                                              "off its heading: {}", fine_steps_, cfg_.walk.max_fine_steps, off_deg, d.reason));
+      command_steps({*plan.fine}, fmt::format("turning step {} of at most {} (corrective): {:.3f} m from the stand point and "
+                                              "{:.1f} deg off its heading: {}", fine_steps_, cfg_.walk.max_fine_steps,
+                                              plan.p_goal.norm(), off_deg, d.reason));
       boundary_planned_ = true;
       return;
     }

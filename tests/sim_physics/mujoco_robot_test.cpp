@@ -24,6 +24,24 @@ MujocoRobotOptions options() {
   return o;
 }
 
+double yaw(const Pose& X) { return std::atan2(X.linear()(1, 0), X.linear()(0, 0)); }
+
+/// Commands `steps` and runs the physics until the robot stands again (at most 30 s),
+/// failing the test on a fall; returns the body's displacement the steps' arcs plan.
+Pose walk(MujocoRobot& robot, const std::vector<control::StepCommand>& steps) {
+  robot.command_steps(steps);
+  Pose planned = Pose::Identity();
+  for (const auto& s : steps) planned = planned * control::step_displacement(s);
+  while (!robot.read().standing_still && robot.read().t_s < 30.0) {
+    robot.step(0.02);
+    if (robot.fallen()) {
+      ADD_FAILURE() << "fell at t = " << robot.read().t_s;
+      break;
+    }
+  }
+  return planned;
+}
+
 TEST(MujocoRobot, WalksTheCommandedStepsAndKnowsWhereItIs) {
   const auto d = control::suralp_description();
   MujocoRobotOptions o = options();
@@ -41,16 +59,15 @@ TEST(MujocoRobot, WalksTheCommandedStepsAndKnowsWhereItIs) {
   }
   const auto s = robot.read();
   const Pose truth = robot.true_X_WB();
-  const double yaw = std::atan2(s.X_WB.linear()(1, 0), s.X_WB.linear()(0, 0));
-  const double planned_yaw = std::atan2(planned.linear()(1, 0), planned.linear()(0, 0));
+  const double yaw_now = yaw(s.X_WB), planned_yaw = yaw(planned);
   const double odo_err = (s.X_WB.translation() - truth.translation()).head<2>().norm();
   const double plan_err = (s.X_WB.translation() - planned.translation()).head<2>().norm();
   std::printf("4 steps in %.1f s: odometry %.1f mm from the truth, %.1f mm and %.2f deg from the steps' arcs\n", s.t_s,
-              odo_err * 1e3, plan_err * 1e3, (yaw - planned_yaw) * 57.3);
+              odo_err * 1e3, plan_err * 1e3, (yaw_now - planned_yaw) * 57.3);
   EXPECT_EQ(s.steps_done, 4u);
   EXPECT_LT(odo_err, 0.01);
   EXPECT_LT(plan_err, 0.03);
-  EXPECT_LT(std::abs(yaw - planned_yaw), 2.0 * M_PI / 180);
+  EXPECT_LT(std::abs(yaw_now - planned_yaw), 2.0 * M_PI / 180);
   EXPECT_GT(samples_with_zmp, 100);
 }
 
@@ -62,13 +79,8 @@ TEST(MujocoRobot, WalksSideStepsAndAStepsSidewaysPart) {
   MujocoRobot robot(d, options());
   const Pose start = robot.true_X_WB();
   const std::vector<control::StepCommand> steps = {{0.0, INFINITY, 0.06}, {0.0, INFINITY, -0.06}, {0.06, INFINITY, -0.04}};
-  robot.command_steps(steps);
-  Pose planned = Pose::Identity();
-  for (const auto& s : steps) planned = planned * control::step_displacement(s);
-  while (!robot.read().standing_still && robot.read().t_s < 30.0) {
-    robot.step(0.02);
-    ASSERT_FALSE(robot.fallen()) << "at t = " << robot.read().t_s;
-  }
+  const Pose planned = walk(robot, steps);
+  ASSERT_FALSE(robot.fallen());
   const auto s = robot.read();
   const Pose truth = robot.true_X_WB();
   const double odo_err = (s.X_WB.translation() - truth.translation()).head<2>().norm();
@@ -88,16 +100,10 @@ TEST(MujocoRobot, TurnsOnTheSpotWithAForwardAndABackArc) {
   MujocoRobot robot(d, options());
   const Pose start = robot.true_X_WB();
   const std::vector<control::StepCommand> steps = {{0.10, -0.30, 0.0}, {-0.08, 0.30, 0.0}};
-  robot.command_steps(steps);
-  Pose planned = Pose::Identity();
-  for (const auto& s : steps) planned = planned * control::step_displacement(s);
-  while (!robot.read().standing_still && robot.read().t_s < 30.0) {
-    robot.step(0.02);
-    ASSERT_FALSE(robot.fallen()) << "at t = " << robot.read().t_s;
-  }
+  const Pose planned = walk(robot, steps);
+  ASSERT_FALSE(robot.fallen());
   const auto s = robot.read();
   const Pose moved = start.inverse() * robot.true_X_WB();
-  auto yaw = [](const Pose& X) { return std::atan2(X.linear()(1, 0), X.linear()(0, 0)); };
   std::printf("turn on the spot in %.1f s: moved (%.1f, %.1f) mm, turned %.1f deg (planned (%.1f, %.1f) mm, %.1f deg)\n",
               s.t_s, moved.translation().x() * 1e3, moved.translation().y() * 1e3, yaw(moved) * 180 / M_PI,
               planned.translation().x() * 1e3, planned.translation().y() * 1e3, yaw(planned) * 180 / M_PI);

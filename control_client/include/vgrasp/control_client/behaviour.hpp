@@ -155,8 +155,9 @@ class Behaviour {
     bool arrived = false;
     bool behind = false;
     bool blocked = false;   ///< the step would end too near the face plane (the table)
-    /// At the stand point by position but turned more than grasp.arrive_tol_rad away from
-    /// the approach heading: `fine` is the turning step to take, if any.
+    /// At the stand point by position (or, once turning, within two steps of it) but turned
+    /// more than grasp.arrive_tol_rad away from its heading: `fine` is the turning step to
+    /// take, if any.
     bool misaligned = false;
     StepCommand step;
     /// Behind, blocked or misaligned within walk.fine_zone_m: the corrective step to take.
